@@ -1,0 +1,290 @@
+//! Neighbour search: a uniform cell grid feeding a Verlet half list with a skin.
+//!
+//! At a rebuild the particles are binned into square cells at least one cut-off wide
+//! (largest diameter plus skin), and every pair closer than `r_i + r_j + skin` is listed once
+//! (`i < j` by slot), in CSR form by the first particle. The list stays valid until some particle
+//! has moved more than half the skin since the build. Cost is linear in N. Each listed pair also
+//! carries its tangential spring (m), so contact history lives here; it is handed from the old
+//! list to the new one by the particles' ids, so it survives rebuilds and compaction.
+
+use crate::math::{Real, Vector};
+use crate::particles::Particles;
+
+const NONE: u32 = u32::MAX;
+
+/// Verlet half list of near pairs, with the contact history of each pair.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourList {
+    /// Verlet skin (m).
+    pub skin: Real,
+    /// `start[i]..start[i + 1]` indexes the pairs whose first particle is slot i.
+    pub start: Vec<u32>,
+    /// First particle (slot) of each pair.
+    pub first: Vec<u32>,
+    /// Second particle (slot) of each pair, always greater than the first.
+    pub second: Vec<u32>,
+    /// Tangential spring of each pair (m), the accumulated delta_s of eq. 10.
+    pub spring: Vec<Vector>,
+    /// Force on the first particle from the last evaluation (N).
+    pub force: Vec<Vector>,
+    /// Torque per unit radius from the last evaluation (N): particle k gets `R_k * tq`.
+    pub tq: Vec<crate::math::AngVector>,
+    /// `rev_start[j]..rev_start[j + 1]` indexes `rev_pair`: pairs whose second particle is j.
+    pub rev_start: Vec<u32>,
+    /// Pair indices grouped by their second particle.
+    pub rev_pair: Vec<u32>,
+    /// Number of builds so far.
+    pub builds: u64,
+    // --- grid scratch, kept between builds so a rebuild does not allocate once warm ---
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    cell_of: Vec<u32>,
+    scratch: Vec<u32>,
+    // --- history of the previous list, keyed by particle id ---
+    old_start: Vec<u32>,
+    old_partner: Vec<u32>,
+    old_spring: Vec<Vector>,
+    old_slot_of_id: Vec<u32>,
+    slot_of_id: Vec<u32>,
+}
+
+impl NeighbourList {
+    /// An empty list with the given skin (m).
+    pub fn new(skin: Real) -> Self {
+        NeighbourList {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// Number of listed pairs.
+    pub fn len(&self) -> usize {
+        self.first.len()
+    }
+
+    /// True when no pair is listed.
+    pub fn is_empty(&self) -> bool {
+        self.first.is_empty()
+    }
+
+    /// Remembers the current list's springs by particle id, before the particles are compacted
+    /// or reordered. Call before [`NeighbourList::build`].
+    pub fn save_history(&mut self, p: &Particles) {
+        let n = p.len();
+        self.old_start.clear();
+        self.old_partner.clear();
+        self.old_spring.clear();
+        if self.start.len() == n + 1 {
+            for i in 0..n {
+                self.old_start.push(self.old_partner.len() as u32);
+                for k in self.start[i] as usize..self.start[i + 1] as usize {
+                    let s = self.spring[k];
+                    if s != Vector::zeros() {
+                        self.old_partner.push(p.id[self.second[k] as usize]);
+                        self.old_spring.push(s);
+                    }
+                }
+            }
+            self.old_start.push(self.old_partner.len() as u32);
+        } else {
+            self.old_start.resize(n + 1, 0);
+        }
+        std::mem::swap(&mut self.old_slot_of_id, &mut self.slot_of_id);
+        // old_slot_of_id now maps id -> slot of the list just saved.
+        self.old_slot_of_id.clear();
+        self.old_slot_of_id.resize(p.next_id as usize, NONE);
+        for (slot, &id) in p.id.iter().enumerate() {
+            self.old_slot_of_id[id as usize] = slot as u32;
+        }
+    }
+
+    fn old_spring_of(&self, id_a: u32, id_b: u32) -> Option<Vector> {
+        let slot = *self.old_slot_of_id.get(id_a as usize)?;
+        if slot == NONE || slot as usize + 1 >= self.old_start.len() {
+            return None;
+        }
+        let r = self.old_start[slot as usize] as usize..self.old_start[slot as usize + 1] as usize;
+        r.into_iter()
+            .find(|&k| self.old_partner[k] == id_b)
+            .map(|k| self.old_spring[k])
+    }
+
+    /// Rebuilds the list for the particles' current positions, carrying the springs saved by
+    /// [`NeighbourList::save_history`] over to the pairs that still exist.
+    pub fn build(&mut self, p: &mut Particles) {
+        let n = p.len();
+        self.builds += 1;
+        self.start.clear();
+        self.first.clear();
+        self.second.clear();
+        self.spring.clear();
+        self.slot_of_id.clear();
+        self.slot_of_id.resize(p.next_id as usize, NONE);
+        for (slot, &id) in p.id.iter().enumerate() {
+            self.slot_of_id[id as usize] = slot as u32;
+        }
+        if n == 0 {
+            self.start.push(0);
+            self.finish_build(p);
+            return;
+        }
+        // Grid over the particles' bounding box.
+        let rmax = p.max_radius();
+        let mut cell = 2.0 * rmax + self.skin;
+        let (mut lo, mut hi) = (p.pos[0], p.pos[0]);
+        for x in &p.pos {
+            lo = lo.inf(x);
+            hi = hi.sup(x);
+        }
+        let ext = hi - lo;
+        let dim = ext.len();
+        let mut dims = [1usize; 3];
+        loop {
+            for d in 0..dim {
+                dims[d] = (ext[d] / cell).floor() as usize + 1;
+            }
+            // A few far-flung particles must not blow up the cell count: cap it near 4 N.
+            if dims[..dim].iter().product::<usize>() <= 4 * n + 64 {
+                break;
+            }
+            cell *= 2.0;
+        }
+        let ncell: usize = dims[..dim].iter().product();
+        let cell_index = |x: &Vector| -> usize {
+            let mut idx = 0;
+            let mut stride = 1;
+            for d in 0..x.len() {
+                let c = (((x[d] - lo[d]) / cell) as usize).min(dims[d] - 1);
+                idx += c * stride;
+                stride *= dims[d];
+            }
+            idx
+        };
+        // Counting sort of particles into cells.
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        self.cell_of.clear();
+        for x in &p.pos {
+            let c = cell_index(x);
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(n, 0);
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.cell_start[..ncell]);
+        for i in 0..n {
+            let c = self.cell_of[i] as usize;
+            self.cell_items[self.scratch[c] as usize] = i as u32;
+            self.scratch[c] += 1;
+        }
+        // Pairs, first particle by first particle; neighbour cells in a fixed order.
+        for i in 0..n {
+            self.start.push(self.first.len() as u32);
+            let xi = p.pos[i];
+            let ri = p.radius[i];
+            let ci = self.cell_of[i] as usize;
+            let mut coord = [0usize; 3];
+            let mut rem = ci;
+            for d in 0..dim {
+                coord[d] = rem % dims[d];
+                rem /= dims[d];
+            }
+            let nb = 3usize.pow(dim as u32);
+            for o in 0..nb {
+                let mut idx = 0;
+                let mut stride = 1;
+                let mut ok = true;
+                let mut oo = o;
+                for d in 0..dim {
+                    let off = (oo % 3) as isize - 1;
+                    oo /= 3;
+                    let c = coord[d] as isize + off;
+                    if c < 0 || c >= dims[d] as isize {
+                        ok = false;
+                        break;
+                    }
+                    idx += c as usize * stride;
+                    stride *= dims[d];
+                }
+                if !ok {
+                    continue;
+                }
+                for k in self.cell_start[idx]..self.cell_start[idx + 1] {
+                    let j = self.cell_items[k as usize] as usize;
+                    if j <= i {
+                        continue;
+                    }
+                    let cut = ri + p.radius[j] + self.skin;
+                    if (p.pos[j] - xi).norm_squared() < cut * cut {
+                        self.first.push(i as u32);
+                        self.second.push(j as u32);
+                    }
+                }
+            }
+        }
+        self.start.push(self.first.len() as u32);
+        // Contact history by id: the pair may have been stored either way round.
+        for k in 0..self.first.len() {
+            let (a, b) = (p.id[self.first[k] as usize], p.id[self.second[k] as usize]);
+            let s = self
+                .old_spring_of(a, b)
+                .or_else(|| self.old_spring_of(b, a).map(|s| -s))
+                .unwrap_or_else(Vector::zeros);
+            self.spring.push(s);
+        }
+        self.finish_build(p);
+    }
+
+    fn finish_build(&mut self, p: &mut Particles) {
+        let n = p.len();
+        let m = self.first.len();
+        self.force.clear();
+        self.force.resize(m, Vector::zeros());
+        self.tq.clear();
+        self.tq.resize(m, crate::math::ang_zero());
+        // Reverse index: pairs grouped by second particle, in increasing pair order.
+        self.rev_start.clear();
+        self.rev_start.resize(n + 1, 0);
+        for &j in &self.second {
+            self.rev_start[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            self.rev_start[j + 1] += self.rev_start[j];
+        }
+        self.rev_pair.clear();
+        self.rev_pair.resize(m, 0);
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.rev_start[..n]);
+        for (k, &j) in self.second.iter().enumerate() {
+            self.rev_pair[self.scratch[j as usize] as usize] = k as u32;
+            self.scratch[j as usize] += 1;
+        }
+        p.pos_at_build.copy_from_slice(&p.pos);
+    }
+
+    /// Slot of the particle with this id, if it is live.
+    pub fn slot_of(&self, id: u32) -> Option<usize> {
+        match self.slot_of_id.get(id as usize) {
+            Some(&s) if s != NONE => Some(s as usize),
+            _ => None,
+        }
+    }
+}
+
+/// All pairs closer than `r_i + r_j + skin`, by brute force (for tests), as sorted slot pairs.
+pub fn brute_force_pairs(p: &Particles, skin: Real) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let cut = p.radius[i] + p.radius[j] + skin;
+            if (p.pos[j] - p.pos[i]).norm_squared() < cut * cut {
+                out.push((i as u32, j as u32));
+            }
+        }
+    }
+    out
+}

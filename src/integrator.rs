@@ -1,0 +1,180 @@
+//! Time integrators, chosen per scenario, with their stability limits.
+//!
+//! - [`Integrator::VelocityVerlet`] (default): kick-drift-kick, the dashpot sees the half-step
+//!   velocity (as LAMMPS `nve/sphere`). Stable for a damped spring while
+//!   w0 dt < 2 (sqrt(1 + zeta^2) - zeta) (notes/physics.md).
+//! - [`Integrator::PaperCentralDifference`]: the paper's eq. 25-26 exactly as printed,
+//!   w(n+1) = w(n-1) + 2 dt P(n), z(n+1) = z(n-1) + 2 dt w(n+1). Because z uses w(n+1) this is
+//!   unstable even for an undamped spring (largest root about 1 + w0 dt). Kept so the literal
+//!   reading is reachable; `siloflow check` refuses it.
+//! - [`Integrator::Leapfrog`]: the classic two-step leapfrog, eq. 26 with w(n):
+//!   z(n+1) = z(n-1) + 2 dt w(n). Stable undamped for w0 dt < 1, but any dashpot gives a
+//!   parasitic root of modulus 1 + lambda dt > 1 (lambda = eta / m*).
+//!
+//! The per-particle update functions here are called from the particle loop of
+//! [`crate::world::World::step`].
+
+use crate::math::{AngVector, Real, Vector};
+
+/// Time integration scheme.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Velocity Verlet (kick-drift-kick), the default.
+    VelocityVerlet,
+    /// The paper's eq. 25-26 exactly as printed (unstable).
+    PaperCentralDifference,
+    /// Two-step leapfrog, eq. 26 with w(n) (unstable with any damping).
+    Leapfrog,
+}
+
+/// Stability of a scheme on one contact (a damped oscillator of natural frequency w0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stability {
+    /// Stable for dt below this value (s).
+    Below(Real),
+    /// Unstable for every dt > 0; the factor is the growth per step at the given dt.
+    Never {
+        /// Growth of the amplitude per step at the dt asked about.
+        growth_per_step: Real,
+    },
+}
+
+impl Integrator {
+    /// Name used in scenario files and summaries.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Integrator::VelocityVerlet => "velocity_verlet",
+            Integrator::PaperCentralDifference => "paper_central_difference",
+            Integrator::Leapfrog => "leapfrog",
+        }
+    }
+
+    /// Parses a scenario name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Some(match s {
+            "velocity_verlet" => Integrator::VelocityVerlet,
+            "paper_central_difference" => Integrator::PaperCentralDifference,
+            "leapfrog" => Integrator::Leapfrog,
+            _ => return None,
+        })
+    }
+
+    /// All names, for error messages.
+    pub const NAMES: &'static str =
+        "\"velocity_verlet\", \"paper_central_difference\", \"leapfrog\"";
+
+    /// Whether the scheme keeps the previous step's state (two-step schemes).
+    pub fn two_step(&self) -> bool {
+        !matches!(self, Integrator::VelocityVerlet)
+    }
+
+    /// Stability on a linear spring-dashpot of natural frequency `w0` (rad/s) and damping ratio
+    /// `zeta`, evaluated at time step `dt` (s) for the growth factor of unstable schemes.
+    pub fn stability(&self, w0: Real, zeta: Real, dt: Real) -> Stability {
+        match self {
+            Integrator::VelocityVerlet => {
+                Stability::Below(2.0 * ((1.0 + zeta * zeta).sqrt() - zeta) / w0)
+            }
+            Integrator::PaperCentralDifference => Stability::Never {
+                growth_per_step: 1.0 + w0 * dt,
+            },
+            Integrator::Leapfrog => {
+                if zeta > 0.0 {
+                    let l = 2.0 * zeta * w0 * dt;
+                    Stability::Never {
+                        growth_per_step: l + (l * l + 1.0).sqrt(),
+                    }
+                } else {
+                    Stability::Below(1.0 / w0)
+                }
+            }
+        }
+    }
+}
+
+/// Velocity Verlet, first half: v += a dt/2, x += v dt (same for the rotation).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn verlet_kick_drift(
+    x: &mut Vector,
+    v: &mut Vector,
+    rot: &mut AngVector,
+    omega: &mut AngVector,
+    acc: Vector,
+    alpha: AngVector,
+    dt: Real,
+) {
+    *v += acc * (0.5 * dt);
+    *omega += alpha * (0.5 * dt);
+    *x += *v * dt;
+    *rot += *omega * dt;
+}
+
+/// Velocity Verlet, second half: v += a dt/2 with the new acceleration.
+#[inline(always)]
+pub fn verlet_kick(v: &mut Vector, omega: &mut AngVector, acc: Vector, alpha: AngVector, dt: Real) {
+    *v += acc * (0.5 * dt);
+    *omega += alpha * (0.5 * dt);
+}
+
+/// State of one particle for the two-step schemes: current (n) and previous (n-1).
+pub struct TwoStep<'a> {
+    /// Position z(n) (m).
+    pub x: &'a mut Vector,
+    /// Velocity w(n) (m/s).
+    pub v: &'a mut Vector,
+    /// Rotation (rad).
+    pub rot: &'a mut AngVector,
+    /// Angular velocity (rad/s).
+    pub omega: &'a mut AngVector,
+    /// Position z(n-1) (m).
+    pub px: &'a mut Vector,
+    /// Velocity w(n-1) (m/s).
+    pub pv: &'a mut Vector,
+    /// Rotation at n-1 (rad).
+    pub prot: &'a mut AngVector,
+    /// Angular velocity at n-1 (rad/s).
+    pub pomega: &'a mut AngVector,
+}
+
+impl Integrator {
+    /// One step of a two-step scheme with P(n) = (`acc`, `alpha`). On the very first step,
+    /// when no state n-1 exists, a semi-implicit Euler step starts the recursion.
+    #[inline(always)]
+    pub fn two_step_update(
+        &self,
+        s: TwoStep,
+        acc: Vector,
+        alpha: AngVector,
+        dt: Real,
+        first: bool,
+    ) {
+        let (x0, v0, r0, w0) = (*s.x, *s.v, *s.rot, *s.omega);
+        if first {
+            *s.v = v0 + acc * dt;
+            *s.omega = w0 + alpha * dt;
+            *s.x = x0 + *s.v * dt;
+            *s.rot = r0 + *s.omega * dt;
+        } else {
+            // Eq. 25: w(n+1) = w(n-1) + 2 dt P(n).
+            *s.v = *s.pv + acc * (2.0 * dt);
+            *s.omega = *s.pomega + alpha * (2.0 * dt);
+            match self {
+                // Eq. 26 as printed: z(n+1) = z(n-1) + 2 dt w(n+1).
+                Integrator::PaperCentralDifference => {
+                    *s.x = *s.px + *s.v * (2.0 * dt);
+                    *s.rot = *s.prot + *s.omega * (2.0 * dt);
+                }
+                // Leapfrog: z(n+1) = z(n-1) + 2 dt w(n).
+                _ => {
+                    *s.x = *s.px + v0 * (2.0 * dt);
+                    *s.rot = *s.prot + w0 * (2.0 * dt);
+                }
+            }
+        }
+        *s.px = x0;
+        *s.pv = v0;
+        *s.prot = r0;
+        *s.pomega = w0;
+    }
+}

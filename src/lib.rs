@@ -1,0 +1,15 @@
+//! siloflow: a discrete-element simulator of granular flow in silos (2-D now, 3-D from the
+//! same source later), after the paper in `shared/seeds` (its eq. 1-26 and Table 1).
+//!
+//! The engine ([`world`] and the modules it uses) knows nothing of Rerun; the recorder thread
+//! (feature `rerun`) is the only part that does.
+#![warn(missing_docs)]
+
+pub mod contact;
+pub mod grid;
+pub mod integrator;
+pub mod math;
+pub mod parallel;
+pub mod particles;
+pub mod walls;
+pub mod world;

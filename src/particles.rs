@@ -1,0 +1,244 @@
+//! Particle storage: a struct of arrays, one slot per live particle.
+//!
+//! Each particle has a stable `id` (its index in the scenario's initial list, or the id it was
+//! given when inserted) that survives compaction when particles leave the domain; contact
+//! history is keyed by ids, never by slots. In a step the integrator reads and writes `pos`,
+//! `vel`, `rot`, `omega`; the contact loops write `force` and `torque`.
+
+use crate::math::{ang_zero, AngVector, Real, Vector, PI};
+
+/// Most walls one particle can touch at once (a corner touches two).
+pub const MAX_WALL_CONTACTS: usize = 4;
+
+/// Tangential spring of one particle-wall contact (paper eq. 17, accumulated).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallSpring {
+    /// Wall index, or `u32::MAX` for an empty entry.
+    pub wall: u32,
+    /// Spring (m).
+    pub spring: Vector,
+}
+
+impl WallSpring {
+    /// An empty entry.
+    pub const NONE: WallSpring = WallSpring {
+        wall: u32::MAX,
+        spring: Vector::new(0.0, 0.0),
+    };
+}
+
+/// How a 2-D disk gets its mass and moment of inertia (the paper leaves this open).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MassModel {
+    /// Sphere of the disk's radius: m = 4/3 pi r^3 rho, I = 2/5 m r^2. LAMMPS's choice for
+    /// 2-D granular runs; the paper's dt = t_c/27 only fits this reading (notes/physics.md).
+    Sphere,
+    /// Cylinder of the given thickness (m) along z: m = pi r^2 t rho, I = 1/2 m r^2.
+    Disk {
+        /// Thickness of the disk (m).
+        thickness_m: Real,
+    },
+}
+
+impl MassModel {
+    /// Mass (kg) of a particle of radius `r` (m) and density `rho` (kg/m^3).
+    pub fn mass(&self, r: Real, rho: Real) -> Real {
+        match *self {
+            MassModel::Sphere => 4.0 / 3.0 * PI * r.powi(3) * rho,
+            MassModel::Disk { thickness_m } => PI * r * r * thickness_m * rho,
+        }
+    }
+
+    /// Moment of inertia (kg m^2) about the disk axis for mass `m` (kg) and radius `r` (m).
+    pub fn inertia(&self, m: Real, r: Real) -> Real {
+        match *self {
+            MassModel::Sphere => 0.4 * m * r * r,
+            MassModel::Disk { .. } => 0.5 * m * r * r,
+        }
+    }
+
+    /// Volume (m^3) the mass model assigns to a particle of radius `r` (m).
+    pub fn volume(&self, r: Real) -> Real {
+        self.mass(r, 1.0)
+    }
+}
+
+/// Initial state of one particle, as a scenario lists it or a generator makes it.
+#[derive(Clone, Debug)]
+pub struct ParticleInit {
+    /// Radius (m).
+    pub radius: Real,
+    /// Centre position (m).
+    pub pos: Vector,
+    /// Velocity (m/s).
+    pub vel: Vector,
+    /// Angular velocity (rad/s).
+    pub omega: AngVector,
+    /// Size class index (used for colouring and statistics).
+    pub class: u16,
+}
+
+/// All live particles, struct of arrays. Slot `i` of every array is the same particle.
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    /// Stable id of the particle in each slot.
+    pub id: Vec<u32>,
+    /// Size class index.
+    pub class: Vec<u16>,
+    /// Radius (m).
+    pub radius: Vec<Real>,
+    /// Mass (kg).
+    pub mass: Vec<Real>,
+    /// 1 / mass (1/kg).
+    pub inv_mass: Vec<Real>,
+    /// 1 / moment of inertia (1/(kg m^2)).
+    pub inv_inertia: Vec<Real>,
+    /// Centre position (m).
+    pub pos: Vec<Vector>,
+    /// Velocity (m/s).
+    pub vel: Vec<Vector>,
+    /// Rotation (rad): the paper's rotation vector theta, integrated from omega.
+    pub rot: Vec<AngVector>,
+    /// Angular velocity (rad/s).
+    pub omega: Vec<AngVector>,
+    /// Total force of the current step (N).
+    pub force: Vec<Vector>,
+    /// Total torque of the current step (N m).
+    pub torque: Vec<AngVector>,
+    /// Previous-step position (m), used by the two-step schemes (paper eq. 25-26).
+    pub prev_pos: Vec<Vector>,
+    /// Previous-step velocity (m/s), two-step schemes only.
+    pub prev_vel: Vec<Vector>,
+    /// Previous-step rotation (rad), two-step schemes only.
+    pub prev_rot: Vec<AngVector>,
+    /// Previous-step angular velocity (rad/s), two-step schemes only.
+    pub prev_omega: Vec<AngVector>,
+    /// Position at the last neighbour-list build (m), for the Verlet-skin test.
+    pub pos_at_build: Vec<Vector>,
+    /// Tangential springs of the particle's wall contacts, keyed by wall index.
+    pub wall_springs: Vec<[WallSpring; MAX_WALL_CONTACTS]>,
+    /// Set when the particle has left the domain and is removed at the next compaction.
+    pub remove: Vec<bool>,
+    /// Next id handed to an inserted particle.
+    pub next_id: u32,
+}
+
+impl Particles {
+    /// Number of live particles.
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    /// True when there is no particle.
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Appends a particle with a fresh id and returns that id.
+    pub fn push(&mut self, p: &ParticleInit, rho: Real, model: MassModel) -> u32 {
+        let id = self.next_id;
+        self.next_id += 1;
+        let m = model.mass(p.radius, rho);
+        let inertia = model.inertia(m, p.radius);
+        self.id.push(id);
+        self.class.push(p.class);
+        self.radius.push(p.radius);
+        self.mass.push(m);
+        self.inv_mass.push(1.0 / m);
+        self.inv_inertia.push(1.0 / inertia);
+        self.pos.push(p.pos);
+        self.vel.push(p.vel);
+        self.rot.push(ang_zero());
+        self.omega.push(p.omega);
+        self.force.push(Vector::zeros());
+        self.torque.push(ang_zero());
+        self.prev_pos.push(p.pos);
+        self.prev_vel.push(p.vel);
+        self.prev_rot.push(ang_zero());
+        self.prev_omega.push(p.omega);
+        self.pos_at_build.push(p.pos);
+        self.remove.push(false);
+        self.wall_springs
+            .push([WallSpring::NONE; MAX_WALL_CONTACTS]);
+        id
+    }
+
+    /// Removes every particle flagged in `remove`, keeping the order of the others.
+    /// Returns how many were removed. Called only at neighbour-list rebuilds.
+    pub fn compact(&mut self) -> usize {
+        let n = self.len();
+        let mut w = 0;
+        for r in 0..n {
+            if self.remove[r] {
+                continue;
+            }
+            if w != r {
+                self.id[w] = self.id[r];
+                self.class[w] = self.class[r];
+                self.radius[w] = self.radius[r];
+                self.mass[w] = self.mass[r];
+                self.inv_mass[w] = self.inv_mass[r];
+                self.inv_inertia[w] = self.inv_inertia[r];
+                self.pos[w] = self.pos[r];
+                self.vel[w] = self.vel[r];
+                self.rot[w] = self.rot[r];
+                self.omega[w] = self.omega[r];
+                self.force[w] = self.force[r];
+                self.torque[w] = self.torque[r];
+                self.prev_pos[w] = self.prev_pos[r];
+                self.prev_vel[w] = self.prev_vel[r];
+                self.prev_rot[w] = self.prev_rot[r];
+                self.prev_omega[w] = self.prev_omega[r];
+                self.pos_at_build[w] = self.pos_at_build[r];
+                self.remove[w] = false;
+                self.wall_springs[w] = self.wall_springs[r];
+            }
+            w += 1;
+        }
+        let removed = n - w;
+        self.id.truncate(w);
+        self.class.truncate(w);
+        self.radius.truncate(w);
+        self.mass.truncate(w);
+        self.inv_mass.truncate(w);
+        self.inv_inertia.truncate(w);
+        self.pos.truncate(w);
+        self.vel.truncate(w);
+        self.rot.truncate(w);
+        self.omega.truncate(w);
+        self.force.truncate(w);
+        self.torque.truncate(w);
+        self.prev_pos.truncate(w);
+        self.prev_vel.truncate(w);
+        self.prev_rot.truncate(w);
+        self.prev_omega.truncate(w);
+        self.pos_at_build.truncate(w);
+        self.remove.truncate(w);
+        self.wall_springs.truncate(w);
+        removed
+    }
+
+    /// Translational plus rotational kinetic energy (J).
+    pub fn kinetic_energy(&self) -> Real {
+        let mut e = 0.0;
+        for i in 0..self.len() {
+            e += 0.5 * self.mass[i] * self.vel[i].norm_squared();
+            e += 0.5 * crate::math::ang_norm_squared(self.omega[i]) / self.inv_inertia[i];
+        }
+        e
+    }
+
+    /// Total linear momentum (kg m/s).
+    pub fn momentum(&self) -> Vector {
+        let mut p = Vector::zeros();
+        for i in 0..self.len() {
+            p += self.vel[i] * self.mass[i];
+        }
+        p
+    }
+
+    /// Largest radius (m), 0 when empty.
+    pub fn max_radius(&self) -> Real {
+        self.radius.iter().cloned().fold(0.0, Real::max)
+    }
+}

@@ -1,0 +1,529 @@
+//! The world: particles, walls, contact laws, neighbour list and integrator, and the step.
+//!
+//! One [`World::step`] is, in order:
+//! 1. velocity Verlet only: kick and drift every particle (parallel over particles);
+//! 2. a neighbour-list rebuild if any particle moved more than half the skin (or particles
+//!    were flagged for removal, which are compacted away first);
+//! 3. the pair loop: every listed pair's contact force (paper eq. 4-10), parallel over pairs,
+//!    each pair writing only its own slot;
+//! 4. the particle loop: gather pair forces in a fixed order, add the wall contacts (eq. 11-17)
+//!    and gravity, then the integrator's update (eq. 25-26 or Verlet), parallel over particles.
+//!
+//! The step takes no lock, allocates nothing once the buffers are warm, and gives bitwise the
+//! same result on any number of threads (see [`crate::parallel`]).
+
+use crate::contact::{contact_force, ContactLaw};
+use crate::grid::NeighbourList;
+use crate::integrator::{self, Integrator, TwoStep};
+use crate::math::{ang_cross, ang_zero, cross, AngVector, Real, Vector};
+use crate::parallel::{chunk_count, for_each_chunk, SharedMut};
+use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
+use crate::walls::{WallPart, Walls};
+
+/// One particle-wall contact force, kept for wall-pressure measurements.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallForce {
+    /// Wall index, or `u32::MAX` for an empty entry.
+    pub wall: u32,
+    /// Position of the contact along the wall from its end `a` (m).
+    pub s: Real,
+    /// Force the particle exerts on the wall (N), the negative of the force on the particle.
+    pub force: Vector,
+}
+
+impl WallForce {
+    const NONE: WallForce = WallForce {
+        wall: u32::MAX,
+        s: 0.0,
+        force: Vector::new(0.0, 0.0),
+    };
+}
+
+/// The simulated system.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// Particle state.
+    pub particles: Particles,
+    /// Wall segments.
+    pub walls: Walls,
+    /// Neighbour list and pair contact history.
+    pub nl: NeighbourList,
+    /// Particle-particle contact law (Table 1, first column).
+    pub pp: ContactLaw,
+    /// Particle-wall contact law (Table 1, second column).
+    pub pw: ContactLaw,
+    /// Gravitational acceleration (m/s^2).
+    pub gravity: Vector,
+    /// Time step (s).
+    pub dt: Real,
+    /// Time integration scheme.
+    pub integrator: Integrator,
+    /// Simulated time (s).
+    pub time: Real,
+    /// Steps taken.
+    pub steps: u64,
+    /// Run loops on the rayon pool (the caller installs the pool).
+    pub parallel: bool,
+    /// Record every particle-wall force of the step in [`World::wall_forces`].
+    pub record_wall_forces: bool,
+    /// Per particle slot, the wall forces of the last step (when recorded).
+    pub wall_forces: Vec<[WallForce; MAX_WALL_CONTACTS]>,
+    /// A rebuild is due before the next force evaluation.
+    pub needs_rebuild: bool,
+    forces_valid: bool,
+    two_step_started: bool,
+    chunk_flags: Vec<bool>,
+}
+
+impl World {
+    /// A world with the given contents; the neighbour list is built on the first step.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        particles: Particles,
+        walls: Walls,
+        pp: ContactLaw,
+        pw: ContactLaw,
+        gravity: Vector,
+        dt: Real,
+        integrator: Integrator,
+        skin: Real,
+    ) -> Self {
+        World {
+            particles,
+            walls,
+            nl: NeighbourList::new(skin),
+            pp,
+            pw,
+            gravity,
+            dt,
+            integrator,
+            time: 0.0,
+            steps: 0,
+            parallel: true,
+            record_wall_forces: false,
+            wall_forces: Vec::new(),
+            needs_rebuild: true,
+            forces_valid: false,
+            two_step_started: false,
+            chunk_flags: Vec::new(),
+        }
+    }
+
+    /// Marks the particle in `slot` for removal; it is compacted away before the next step's
+    /// force evaluation.
+    pub fn remove_particle(&mut self, slot: usize) {
+        self.particles.remove[slot] = true;
+        self.needs_rebuild = true;
+    }
+
+    /// Adds particles (new ids) and schedules a rebuild.
+    pub fn mark_changed(&mut self) {
+        self.needs_rebuild = true;
+        self.forces_valid = false;
+    }
+
+    /// Compacts removed particles away and rebuilds the neighbour list. Returns how many
+    /// particles were removed.
+    pub fn rebuild(&mut self) -> usize {
+        self.nl.save_history(&self.particles);
+        let removed = self.particles.compact();
+        self.nl.build(&mut self.particles);
+        let n = self.particles.len();
+        if self.record_wall_forces {
+            self.wall_forces
+                .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
+        }
+        self.chunk_flags.resize(chunk_count(n).max(1), false);
+        self.needs_rebuild = false;
+        removed
+    }
+
+    /// Advances the world by one time step `dt`. Returns the number of particles removed by
+    /// compaction during this step.
+    pub fn step(&mut self) -> usize {
+        let mut removed = 0;
+        if self.integrator == Integrator::VelocityVerlet {
+            if !self.forces_valid {
+                removed += self.rebuild();
+                self.evaluate_forces(false);
+            }
+            self.kick_drift();
+        }
+        if self.needs_rebuild {
+            removed += self.rebuild();
+        }
+        self.evaluate_forces(true);
+        self.time += self.dt;
+        self.steps += 1;
+        removed
+    }
+
+    /// Verlet first half over all particles, flagging a rebuild when one moved too far.
+    fn kick_drift(&mut self) {
+        let n = self.particles.len();
+        let dt = self.dt;
+        let g = self.gravity;
+        let half_skin2 = (0.5 * self.nl.skin).powi(2);
+        let p = &mut self.particles;
+        let (x, v, rot, om) = (
+            SharedMut::new(&mut p.pos),
+            SharedMut::new(&mut p.vel),
+            SharedMut::new(&mut p.rot),
+            SharedMut::new(&mut p.omega),
+        );
+        let flags = SharedMut::new(&mut self.chunk_flags);
+        let (f, t, im, ii, xb) = (
+            &p.force,
+            &p.torque,
+            &p.inv_mass,
+            &p.inv_inertia,
+            &p.pos_at_build,
+        );
+        for_each_chunk(n, self.parallel, |c, r| {
+            // SAFETY: chunk ranges are disjoint; flag c belongs to chunk c alone.
+            let (x, v, rot, om) = unsafe {
+                (
+                    x.range(r.clone()),
+                    v.range(r.clone()),
+                    rot.range(r.clone()),
+                    om.range(r.clone()),
+                )
+            };
+            let mut moved = false;
+            for (k, i) in r.enumerate() {
+                let acc = f[i] * im[i] + g;
+                let alpha = t[i] * ii[i];
+                integrator::verlet_kick_drift(
+                    &mut x[k],
+                    &mut v[k],
+                    &mut rot[k],
+                    &mut om[k],
+                    acc,
+                    alpha,
+                    dt,
+                );
+                moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
+            }
+            unsafe { flags.range(c..c + 1)[0] = moved };
+        });
+        if self.chunk_flags[..chunk_count(n)].iter().any(|&m| m) {
+            self.needs_rebuild = true;
+        }
+    }
+
+    /// Pair loop, then the particle loop (gather, walls, gravity, integrator update when
+    /// `update` is set).
+    fn evaluate_forces(&mut self, update: bool) {
+        self.pair_forces();
+        self.particle_loop(update);
+        self.forces_valid = true;
+    }
+
+    /// Contact force of every listed pair (paper eq. 4-10).
+    fn pair_forces(&mut self) {
+        let m = self.nl.len();
+        let dt = self.dt;
+        let law = self.pp;
+        let p = &self.particles;
+        let (first, second) = (&self.nl.first, &self.nl.second);
+        let spring = SharedMut::new(&mut self.nl.spring);
+        let force = SharedMut::new(&mut self.nl.force);
+        let tq = SharedMut::new(&mut self.nl.tq);
+        for_each_chunk(m, self.parallel, |_, r| {
+            // SAFETY: chunk ranges are disjoint.
+            let (spring, force, tq) = unsafe {
+                (
+                    spring.range(r.clone()),
+                    force.range(r.clone()),
+                    tq.range(r.clone()),
+                )
+            };
+            for (k, pk) in r.enumerate() {
+                let (i, j) = (first[pk] as usize, second[pk] as usize);
+                let d = p.pos[i] - p.pos[j];
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let sum = ri + rj;
+                let d2 = d.norm_squared();
+                if d2 >= sum * sum {
+                    // Eq. 5 not met: no contact, and the spring is forgotten.
+                    spring[k] = Vector::zeros();
+                    force[k] = Vector::zeros();
+                    tq[k] = ang_zero();
+                    continue;
+                }
+                let dist = d2.sqrt();
+                let n = d / dist;
+                let overlap = sum - dist;
+                // Eq. 7: relative velocity of the contact points.
+                let vi = p.vel[i] + ang_cross(p.omega[i], &(-n * ri));
+                let vj = p.vel[j] + ang_cross(p.omega[j], &(n * rj));
+                let v_rel = vi - vj;
+                let (mi, mj) = (p.mass[i], p.mass[j]);
+                let m_eff = mi * mj / (mi + mj);
+                let cf = contact_force(
+                    &law,
+                    &n,
+                    overlap,
+                    &v_rel,
+                    law.eta(m_eff),
+                    &mut spring[k],
+                    dt,
+                );
+                force[k] = cf.force;
+                // M = R F_s (paper, after eq. 18): torque per unit radius, same for both.
+                tq[k] = cross(&(-n), &cf.ft);
+            }
+        });
+    }
+
+    /// Gathers forces per particle, adds walls and gravity, and updates the state.
+    fn particle_loop(&mut self, update: bool) {
+        let n = self.particles.len();
+        let dt = self.dt;
+        let g = self.gravity;
+        let law = self.pw;
+        let integ = self.integrator;
+        let first_two_step = !self.two_step_started;
+        let half_skin2 = (0.5 * self.nl.skin).powi(2);
+        let record = self.record_wall_forces;
+        if record && self.wall_forces.len() != n {
+            self.wall_forces
+                .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
+        }
+        let nl = &self.nl;
+        let walls = &self.walls.list;
+        let p = &mut self.particles;
+        let (radius, mass, im, ii, xb) = (
+            &p.radius,
+            &p.mass,
+            &p.inv_mass,
+            &p.inv_inertia,
+            &p.pos_at_build,
+        );
+        let x = SharedMut::new(&mut p.pos);
+        let v = SharedMut::new(&mut p.vel);
+        let rot = SharedMut::new(&mut p.rot);
+        let om = SharedMut::new(&mut p.omega);
+        let px = SharedMut::new(&mut p.prev_pos);
+        let pv = SharedMut::new(&mut p.prev_vel);
+        let prot = SharedMut::new(&mut p.prev_rot);
+        let pom = SharedMut::new(&mut p.prev_omega);
+        let fo = SharedMut::new(&mut p.force);
+        let to = SharedMut::new(&mut p.torque);
+        let ws = SharedMut::new(&mut p.wall_springs);
+        let wf = SharedMut::new(&mut self.wall_forces);
+        let flags = SharedMut::new(&mut self.chunk_flags);
+        for_each_chunk(n, self.parallel, |c, r| {
+            // SAFETY: chunk ranges are disjoint; each chunk touches only slots in its range.
+            let (x, v, rot, om, px, pv, prot, pom, fo, to, ws) = unsafe {
+                (
+                    x.range(r.clone()),
+                    v.range(r.clone()),
+                    rot.range(r.clone()),
+                    om.range(r.clone()),
+                    px.range(r.clone()),
+                    pv.range(r.clone()),
+                    prot.range(r.clone()),
+                    pom.range(r.clone()),
+                    fo.range(r.clone()),
+                    to.range(r.clone()),
+                    ws.range(r.clone()),
+                )
+            };
+            let mut wf = if record {
+                Some(unsafe { wf.range(r.clone()) })
+            } else {
+                None
+            };
+            let mut moved = false;
+            for (k, i) in r.enumerate() {
+                // Eq. 3: sum of the pair forces, in pair order (deterministic).
+                let mut f = Vector::zeros();
+                let mut tsum: AngVector = ang_zero();
+                for q in nl.start[i] as usize..nl.start[i + 1] as usize {
+                    f += nl.force[q];
+                    tsum += nl.tq[q];
+                }
+                for q in nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize {
+                    let q = nl.rev_pair[q] as usize;
+                    f -= nl.force[q];
+                    tsum += nl.tq[q];
+                }
+                let ri = radius[i];
+                let mut t = tsum * ri;
+                // Eq. 11-17: wall contacts.
+                let (wf_i, tw) = wall_contacts(
+                    walls, &law, &x[k], &v[k], om[k], ri, mass[i], &mut ws[k], dt,
+                );
+                f += wf_i.0;
+                t += tw;
+                if let Some(wf) = wf.as_mut() {
+                    wf[k] = wf_i.1;
+                }
+                fo[k] = f;
+                to[k] = t;
+                if update {
+                    let acc = f * im[i] + g;
+                    let alpha = t * ii[i];
+                    if integ == Integrator::VelocityVerlet {
+                        integrator::verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
+                    } else {
+                        integ.two_step_update(
+                            TwoStep {
+                                x: &mut x[k],
+                                v: &mut v[k],
+                                rot: &mut rot[k],
+                                omega: &mut om[k],
+                                px: &mut px[k],
+                                pv: &mut pv[k],
+                                prot: &mut prot[k],
+                                pomega: &mut pom[k],
+                            },
+                            acc,
+                            alpha,
+                            dt,
+                            first_two_step,
+                        );
+                        moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
+                    }
+                }
+            }
+            unsafe { flags.range(c..c + 1)[0] = moved };
+        });
+        if update && integ.two_step() {
+            self.two_step_started = true;
+            if self.chunk_flags[..chunk_count(n)].iter().any(|&m| m) {
+                self.needs_rebuild = true;
+            }
+        }
+    }
+
+    /// Largest overlap divided by the smaller radius, over pairs and wall contacts.
+    pub fn max_overlap_ratio(&self) -> Real {
+        let p = &self.particles;
+        let mut worst: Real = 0.0;
+        if self.nl.start.len() == p.len() + 1 {
+            for k in 0..self.nl.len() {
+                let (i, j) = (self.nl.first[k] as usize, self.nl.second[k] as usize);
+                let d = (p.pos[i] - p.pos[j]).norm();
+                let ov = p.radius[i] + p.radius[j] - d;
+                if ov > 0.0 {
+                    worst = worst.max(ov / p.radius[i].min(p.radius[j]));
+                }
+            }
+        }
+        for i in 0..p.len() {
+            for w in self.walls.list.iter().filter(|w| w.active) {
+                let h = w.closest(&p.pos[i]);
+                if h.dist < p.radius[i] {
+                    worst = worst.max((p.radius[i] - h.dist) / p.radius[i]);
+                }
+            }
+        }
+        worst
+    }
+
+    /// Number of pairs currently touching.
+    pub fn contact_count(&self) -> usize {
+        self.nl
+            .force
+            .iter()
+            .filter(|f| **f != Vector::zeros())
+            .count()
+    }
+}
+
+/// Wall contacts of one particle (paper eq. 11-17). Returns (force on the particle, the forces
+/// on the walls for the pressure record) and the torque; updates the particle's wall springs.
+///
+/// Corner rule: where two walls meet, a particle touching the shared end point of one wall
+/// and the middle of the other feels only the middle contact, and two end contacts at the same
+/// point count once; otherwise a polyline's joints would push twice.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn wall_contacts(
+    walls: &[crate::walls::Wall],
+    law: &ContactLaw,
+    x: &Vector,
+    v: &Vector,
+    omega: AngVector,
+    r: Real,
+    m: Real,
+    springs: &mut [WallSpring; MAX_WALL_CONTACTS],
+    dt: Real,
+) -> ((Vector, [WallForce; MAX_WALL_CONTACTS]), AngVector) {
+    let mut hits = [(0usize, None); MAX_WALL_CONTACTS];
+    let mut nh = 0;
+    for (w, wall) in walls.iter().enumerate() {
+        if !wall.active {
+            continue;
+        }
+        let h = wall.closest(x);
+        if h.dist < r && nh < MAX_WALL_CONTACTS {
+            hits[nh] = (w, Some(h));
+            nh += 1;
+        }
+    }
+    let mut out = [WallSpring::NONE; MAX_WALL_CONTACTS];
+    let mut rec = [WallForce::NONE; MAX_WALL_CONTACTS];
+    let mut f = Vector::zeros();
+    let mut t = ang_zero();
+    if nh == 0 {
+        *springs = out;
+        return ((f, rec), t);
+    }
+    let mut no = 0;
+    for a in 0..nh {
+        let (w, h) = (hits[a].0, hits[a].1.unwrap());
+        let wall = &walls[w];
+        if wall.end_is_shared(h.part) {
+            let pt = wall.end_point(h.part).unwrap();
+            let mut skip = false;
+            for (b, hit) in hits.iter().enumerate().take(nh) {
+                if b == a {
+                    continue;
+                }
+                let hb = hit.1.unwrap();
+                let other = &walls[hit.0];
+                let same_vertex = other
+                    .end_point(hb.part)
+                    .is_some_and(|q| (q - pt).norm() < 1e-12);
+                // Drop this end if the other wall has a middle contact, or the same vertex
+                // was already taken by an earlier hit.
+                if hb.part == WallPart::Middle
+                    && (other.a - pt).norm().min((other.b - pt).norm()) < 1e-12
+                    || (same_vertex && b < a)
+                {
+                    skip = true;
+                    break;
+                }
+            }
+            if skip {
+                continue;
+            }
+        }
+        let mut spring = springs
+            .iter()
+            .find(|s| s.wall == w as u32)
+            .map(|s| s.spring)
+            .unwrap_or_else(Vector::zeros);
+        // Eq. 15-16: overlap; eq. 17: relative velocity of the contact point.
+        let overlap = r - h.dist;
+        let vc = v + ang_cross(omega, &(-h.n * r)) - wall.vel;
+        let cf = contact_force(law, &h.n, overlap, &vc, law.eta(m), &mut spring, dt);
+        f += cf.force;
+        t += cross(&(-h.n * r), &cf.ft);
+        out[no] = WallSpring {
+            wall: w as u32,
+            spring,
+        };
+        rec[no] = WallForce {
+            wall: w as u32,
+            s: h.s,
+            force: -cf.force,
+        };
+        no += 1;
+    }
+    *springs = out;
+    ((f, rec), t)
+}
