@@ -5,11 +5,21 @@
 //! (feature `rerun`) is the only part that does.
 #![warn(missing_docs)]
 
+pub mod check;
+pub mod cli;
 pub mod contact;
+pub mod driver;
+pub mod fill;
 pub mod grid;
 pub mod integrator;
 pub mod math;
 pub mod parallel;
 pub mod particles;
+#[cfg(feature = "rerun")]
+pub mod recorder;
+pub mod scenario;
+pub mod silo;
+pub mod snapshot;
+pub mod summary;
 pub mod walls;
 pub mod world;

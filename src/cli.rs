@@ -1,0 +1,260 @@
+//! Command line (clap): `siloflow` (default scene), `siloflow run`, `siloflow check`.
+
+use crate::check::check;
+use crate::driver::{self, RunOptions};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::snapshot::Message;
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The default scene, embedded so `siloflow` runs with nothing else on disk.
+pub const DEFAULT_SCENARIO: &str = include_str!("../scenarios/default.toml");
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// siloflow: discrete-element simulation of granular flow in silos, recorded to Rerun (.rrd).
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario file and record it.
+    Run(RunArgs),
+    /// Parse a scenario, print the numbers it implies, and fail if it is invalid or unstable.
+    Check {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+    },
+}
+
+#[derive(clap::Args, Debug, Default)]
+struct RunArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Recording to write (default: recordings/NAME.rrd); the summary goes beside it.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Simulated time after t = 0 (s), overriding the scenario's duration.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Threads for the force loops (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Also stream to a Rerun viewer spawned from `rerun` on the PATH.
+    #[arg(long)]
+    spawn: bool,
+    /// Also stream to a Rerun viewer at this address (rerun+http://HOST:PORT/proxy).
+    #[arg(long)]
+    connect: Option<String>,
+    /// Run even if `check` finds the time step unstable.
+    #[arg(long)]
+    force: bool,
+}
+
+fn fail_scenario(e: ScenarioError) -> i32 {
+    eprintln!("error: {e}");
+    2
+}
+
+/// Entry point; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match cli.command {
+        None => {
+            let scn = match Scenario::from_str(DEFAULT_SCENARIO, "default") {
+                Ok(s) => s,
+                Err(e) => return fail_scenario(e),
+            };
+            eprintln!("siloflow: running the default scene (scenarios/default.toml, embedded)");
+            run(scn, RunArgs::default(), Path::new("recordings/default.rrd"))
+        }
+        Some(Command::Check { scenario }) => match Scenario::from_path(&scenario) {
+            Err(e) => fail_scenario(e),
+            Ok(scn) => {
+                let rep = check(&scn);
+                print!("{rep}");
+                if rep.is_stable() {
+                    0
+                } else {
+                    3
+                }
+            }
+        },
+        Some(Command::Run(args)) => {
+            let scn = match Scenario::from_path(&args.scenario) {
+                Ok(s) => s,
+                Err(e) => return fail_scenario(e),
+            };
+            let out = args
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("recordings/{}.rrd", scn.name)));
+            run(scn, args, &out)
+        }
+    }
+}
+
+fn run(scn: Scenario, args: RunArgs, out: &Path) -> i32 {
+    let rep = check(&scn);
+    if !rep.is_stable() {
+        eprint!("{rep}");
+        if args.force {
+            eprintln!("warning: running an unstable scenario because --force was given");
+        } else {
+            eprintln!(
+                "error: refusing to run an unstable scenario (pass --force to run it anyway)"
+            );
+            return 3;
+        }
+    }
+    if let Some(dir) = out.parent() {
+        if !dir.as_os_str().is_empty() {
+            if let Err(e) = std::fs::create_dir_all(dir) {
+                eprintln!("error: cannot create {}: {e}", dir.display());
+                return 1;
+            }
+        }
+    }
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            eprintln!("siloflow: second interrupt, exiting now");
+            std::process::exit(130);
+        }
+        eprintln!("siloflow: stopping after this step; the recording is being closed");
+    });
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let (tx, rx) = crossbeam_channel::bounded::<Message>(16);
+    let recorder = match start_recorder(&args, out, rx) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    eprintln!(
+        "siloflow: {} - {} particles, dt = {:.4e} s, {} threads",
+        scn.name,
+        scn.build_world().particles.len(),
+        scn.dt,
+        threads
+    );
+    let sim = {
+        let scn = scn.clone();
+        let duration = args.duration;
+        std::thread::Builder::new()
+            .name("simulation".into())
+            .spawn(move || {
+                let opts = RunOptions {
+                    duration,
+                    threads,
+                    stop: &STOP,
+                    progress: true,
+                    max_overlap_ratio: 0.5,
+                };
+                driver::run(&scn, &opts, &tx)
+                // tx dropped here: the recorder finishes the file.
+            })
+            .expect("simulation thread")
+    };
+    let summary = sim.join();
+    let rec_result = recorder.map(|h| h.join());
+    let mut summary = match summary {
+        Ok(s) => s,
+        Err(_) => {
+            eprintln!(
+                "error: the simulation thread panicked; the recording written so far is kept"
+            );
+            return 101;
+        }
+    };
+    let mut code = 0;
+    match rec_result {
+        Some(Ok(Ok(_))) => summary.recording = Some(out.display().to_string()),
+        Some(Ok(Err(e))) => {
+            eprintln!("error: {e}");
+            code = 1;
+        }
+        Some(Err(_)) => {
+            eprintln!("error: the recorder thread panicked");
+            code = 1;
+        }
+        None => {}
+    }
+    let summary_path = out.with_extension("summary.json");
+    match serde_json::to_string_pretty(&summary) {
+        Ok(js) => {
+            if let Err(e) = std::fs::write(&summary_path, js + "\n") {
+                eprintln!("error: cannot write {}: {e}", summary_path.display());
+                code = 1;
+            }
+        }
+        Err(e) => eprintln!("error: summary: {e}"),
+    }
+    eprintln!(
+        "siloflow: {} after {} steps ({:.3} s simulated, {:.1} s wall, {:.3e} particle-steps/s); {} discharged",
+        summary.status,
+        summary.steps,
+        summary.sim_time_s,
+        summary.wall_time_s,
+        summary.particle_steps_per_s,
+        summary.discharged
+    );
+    if let Some(r) = &summary.stop_reason {
+        eprintln!("siloflow: stopped: {r}");
+    }
+    if summary.recording.is_some() {
+        eprintln!(
+            "recording: {}  (open it with: rerun {})",
+            out.display(),
+            out.display()
+        );
+    }
+    eprintln!("summary:   {}", summary_path.display());
+    match summary.status.as_str() {
+        "completed" => code,
+        "interrupted" => 130,
+        _ => 4,
+    }
+}
+
+#[cfg(feature = "rerun")]
+type RecorderHandle = std::thread::JoinHandle<Result<crate::recorder::RecorderReport, String>>;
+#[cfg(not(feature = "rerun"))]
+type RecorderHandle = std::thread::JoinHandle<Result<(), String>>;
+
+#[cfg(feature = "rerun")]
+fn start_recorder(
+    args: &RunArgs,
+    out: &Path,
+    rx: crossbeam_channel::Receiver<Message>,
+) -> Result<Option<RecorderHandle>, String> {
+    use crate::recorder::Target;
+    let target = match (&args.connect, args.spawn) {
+        (Some(a), _) => Target::FileAndConnect(out.to_path_buf(), a.clone()),
+        (None, true) => Target::FileAndSpawn(out.to_path_buf()),
+        (None, false) => Target::File(out.to_path_buf()),
+    };
+    crate::recorder::spawn(target, rx).map(Some)
+}
+
+#[cfg(not(feature = "rerun"))]
+fn start_recorder(
+    args: &RunArgs,
+    _out: &Path,
+    rx: crossbeam_channel::Receiver<Message>,
+) -> Result<Option<RecorderHandle>, String> {
+    if args.spawn || args.connect.is_some() {
+        return Err("this build has no Rerun support (built without the `rerun` feature)".into());
+    }
+    eprintln!("warning: built without the `rerun` feature: no .rrd is written, only the summary");
+    // Drain the channel so the simulation never blocks.
+    std::thread::spawn(move || for _ in rx.iter() {});
+    Ok(None)
+}

@@ -1,0 +1,246 @@
+//! The recorder thread: the only part of siloflow that knows Rerun.
+//!
+//! It owns the `RecordingStream`, receives plain [`Message`]s from the simulation thread over a
+//! bounded crossbeam channel (the simulation waits when the recorder falls behind; nothing is
+//! dropped), and logs: the walls as static line strips (the gate on the timeline, cleared when
+//! it opens), the particles as 2-D points with radii and colours by size on the `sim_time`
+//! timeline, scalar plots (kinetic energy, particle count, discharged count, largest
+//! overlap/radius) and text events. A default blueprint puts the silo beside the plots.
+//!
+//! Rerun's 2-D view draws y downwards, so everything under `silo/` is logged as (x, -y): the
+//! silo appears upright, and a reader of the `.rrd` negates y to get the simulation's
+//! coordinates back. The stream is flushed and dropped when the channel closes, on every exit
+//! path (normal end, guard stop, Ctrl-C), which writes the `.rrd` footer.
+
+use crate::snapshot::{Frame, Message, SceneInfo};
+use crossbeam_channel::Receiver;
+use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, TimeSeriesView, Vertical};
+use std::path::PathBuf;
+
+/// Where the recording goes.
+#[derive(Clone, Debug)]
+pub enum Target {
+    /// An `.rrd` file.
+    File(PathBuf),
+    /// The file, and a live viewer at this gRPC address (`rerun+http://HOST:PORT/proxy`).
+    FileAndConnect(PathBuf, String),
+    /// The file, and a viewer spawned from `rerun` on the PATH.
+    FileAndSpawn(PathBuf),
+}
+
+/// What the recorder did.
+#[derive(Clone, Debug, Default)]
+pub struct RecorderReport {
+    /// Frames logged.
+    pub frames: u64,
+}
+
+/// Colour of a size class (RGBA): small beans amber, large beans green-blue, others grey.
+pub fn class_colour(class: u16) -> [u8; 4] {
+    match class {
+        0 => [232, 170, 60, 255],
+        1 => [70, 150, 190, 255],
+        2 => [200, 90, 110, 255],
+        _ => [160, 160, 160, 255],
+    }
+}
+
+fn blueprint() -> Blueprint {
+    Blueprint::new(Horizontal::new([
+        Spatial2DView::new("silo").with_origin("silo").into(),
+        Vertical::new([
+            TimeSeriesView::new("discharged")
+                .with_origin("plots/discharged")
+                .into(),
+            TimeSeriesView::new("particles")
+                .with_origin("plots/particles")
+                .into(),
+            TimeSeriesView::new("kinetic energy (J)")
+                .with_origin("plots/kinetic_energy")
+                .into(),
+            TimeSeriesView::new("max overlap / radius")
+                .with_origin("plots/max_overlap_ratio")
+                .into(),
+        ])
+        .into(),
+    ]))
+}
+
+/// Sets the `sim_time` timeline; negative times (the settling before the gate opens) are kept,
+/// which `set_duration_secs` would refuse.
+fn set_sim_time(rec: &rerun::RecordingStream, t: f64) {
+    rec.set_time(
+        "sim_time",
+        rerun::TimeCell::from_duration_nanos((t * 1e9).round() as i64),
+    );
+}
+
+fn flip(p: [f32; 2]) -> [f32; 2] {
+    [p[0], -p[1]]
+}
+
+struct Logger {
+    rec: rerun::RecordingStream,
+    gate: Option<usize>,
+    gate_drawn: bool,
+    scene: Option<SceneInfo>,
+}
+
+impl Logger {
+    fn scene(&mut self, s: SceneInfo) -> rerun::RecordingStreamResult<()> {
+        let fixed: Vec<[[f32; 2]; 2]> = s
+            .walls
+            .iter()
+            .filter(|w| w.name != "gate")
+            .map(|w| [flip(w.a), flip(w.b)])
+            .collect();
+        self.rec.log_static(
+            "silo/walls",
+            &rerun::LineStrips2D::new(fixed)
+                .with_colors([[40u8, 40, 40, 255]])
+                .with_radii([0.0015f32]),
+        )?;
+        self.gate = s.walls.iter().position(|w| w.name == "gate");
+        let text = format!(
+            "# {}\n\n{}\n\nSize classes: {}\n\nCoordinates under `silo/` are (x, -y) in metres so the silo shows upright in the 2-D view (y down).",
+            s.scenario,
+            s.description,
+            s.class_diameters
+                .iter()
+                .enumerate()
+                .map(|(i, d)| format!("class {i}: {:.1} mm", d * 1000.0))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        self.rec
+            .log_static("description", &rerun::TextDocument::from_markdown(text))?;
+        self.scene = Some(s);
+        Ok(())
+    }
+
+    fn frame(&mut self, f: Frame) -> rerun::RecordingStreamResult<()> {
+        set_sim_time(&self.rec, f.t);
+        self.rec.set_time_sequence("step", f.step as i64);
+        if let (Some(g), Some(scene)) = (self.gate, &self.scene) {
+            let active = f.wall_active.get(g).copied().unwrap_or(false);
+            if active != self.gate_drawn || f.step == 0 {
+                if active {
+                    let w = &scene.walls[g];
+                    self.rec.log(
+                        "silo/gate",
+                        &rerun::LineStrips2D::new([[flip(w.a), flip(w.b)]])
+                            .with_colors([[200u8, 40, 40, 255]])
+                            .with_radii([0.0015f32]),
+                    )?;
+                } else {
+                    self.rec.log("silo/gate", &rerun::Clear::flat())?;
+                }
+                self.gate_drawn = active;
+            }
+        }
+        let colours: Vec<[u8; 4]> = f.class.iter().map(|&c| class_colour(c)).collect();
+        self.rec.log(
+            "silo/particles",
+            &rerun::Points2D::new(f.pos.iter().map(|&p| flip(p)))
+                .with_radii(f.radius.iter().copied())
+                .with_colors(colours),
+        )?;
+        self.rec.log(
+            "plots/kinetic_energy",
+            &rerun::Scalars::single(f.kinetic_energy),
+        )?;
+        self.rec
+            .log("plots/particles", &rerun::Scalars::single(f.count as f64))?;
+        self.rec.log(
+            "plots/discharged",
+            &rerun::Scalars::single(f.discharged as f64),
+        )?;
+        self.rec.log(
+            "plots/max_overlap_ratio",
+            &rerun::Scalars::single(f.max_overlap_ratio),
+        )?;
+        Ok(())
+    }
+}
+
+fn open(target: &Target) -> Result<rerun::RecordingStream, String> {
+    let builder = rerun::RecordingStreamBuilder::new("siloflow").with_blueprint(blueprint());
+    let file_sink = |p: &PathBuf| {
+        rerun::sink::FileSink::new(p).map_err(|e| format!("cannot write {}: {e}", p.display()))
+    };
+    let res = match target {
+        Target::File(p) => builder
+            .save(p)
+            .map_err(|e| format!("cannot write {}: {e}", p.display())),
+        Target::FileAndConnect(p, addr) => {
+            let uri = addr.parse().map_err(|e| format!("--connect {addr}: {e}"))?;
+            builder
+                .set_sinks((file_sink(p)?, rerun::sink::GrpcSink::new(uri)))
+                .map_err(|e| e.to_string())
+        }
+        Target::FileAndSpawn(p) => {
+            rerun::spawn(&Default::default())
+                .map_err(|e| format!("--spawn: cannot start the viewer: {e}"))?;
+            let uri = format!(
+                "rerun+http://127.0.0.1:{}/proxy",
+                rerun::DEFAULT_SERVER_PORT
+            )
+            .parse()
+            .map_err(|e| format!("{e}"))?;
+            builder
+                .set_sinks((file_sink(p)?, rerun::sink::GrpcSink::new(uri)))
+                .map_err(|e| e.to_string())
+        }
+    };
+    res
+}
+
+/// Opens the recording (so an unwritable path fails before the simulation starts) and returns
+/// the recorder thread. The thread ends, flushing and closing the recording, when every sender
+/// of `rx` is gone.
+pub fn spawn(
+    target: Target,
+    rx: Receiver<Message>,
+) -> Result<std::thread::JoinHandle<Result<RecorderReport, String>>, String> {
+    let rec = open(&target)?;
+    Ok(std::thread::Builder::new()
+        .name("recorder".into())
+        .spawn(move || {
+            let mut lg = Logger {
+                rec,
+                gate: None,
+                gate_drawn: false,
+                scene: None,
+            };
+            let mut report = RecorderReport::default();
+            let mut err = None;
+            for msg in rx.iter() {
+                if err.is_some() {
+                    continue; // keep draining so the simulation never blocks
+                }
+                let r = match msg {
+                    Message::Scene(s) => lg.scene(s),
+                    Message::Frame(f) => {
+                        report.frames += 1;
+                        lg.frame(f)
+                    }
+                    Message::Event { t, text, level } => {
+                        set_sim_time(&lg.rec, t);
+                        lg.rec
+                            .log("events", &rerun::TextLog::new(text).with_level(level))
+                    }
+                };
+                if let Err(e) = r {
+                    err = Some(e.to_string());
+                }
+            }
+            let flushed = lg.rec.flush_blocking();
+            drop(lg);
+            match (err, flushed) {
+                (Some(e), _) => Err(format!("recording error: {e}")),
+                (None, Err(e)) => Err(format!("recording flush error: {e}")),
+                (None, Ok(())) => Ok(report),
+            }
+        })
+        .expect("recorder thread"))
+}

@@ -1,0 +1,72 @@
+//! Plain messages from the simulation thread to the recorder thread. No Rerun type appears
+//! here: the recorder turns these into its own archetypes, and a build without Rerun just
+//! drains them.
+
+/// A wall as the recorder draws it.
+#[derive(Clone, Debug)]
+pub struct WallGeom {
+    /// Wall name.
+    pub name: String,
+    /// End points (m), y up.
+    pub a: [f32; 2],
+    /// Second end (m).
+    pub b: [f32; 2],
+}
+
+/// Static description of the scene, sent once first.
+#[derive(Clone, Debug)]
+pub struct SceneInfo {
+    /// Scenario name.
+    pub scenario: String,
+    /// Description and figure reference.
+    pub description: String,
+    /// Walls.
+    pub walls: Vec<WallGeom>,
+    /// Diameter of each size class (m), for colours and the legend.
+    pub class_diameters: Vec<f32>,
+}
+
+/// One output frame of the simulation.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Simulated time (s); negative while the fill settles.
+    pub t: f64,
+    /// Step count.
+    pub step: u64,
+    /// Stable particle ids.
+    pub ids: Vec<u32>,
+    /// Centre positions (m), y up.
+    pub pos: Vec<[f32; 2]>,
+    /// Radii (m).
+    pub radius: Vec<f32>,
+    /// Size class of each particle.
+    pub class: Vec<u16>,
+    /// Kinetic energy, translational plus rotational (J).
+    pub kinetic_energy: f64,
+    /// Particles in the domain.
+    pub count: usize,
+    /// Particles discharged so far.
+    pub discharged: usize,
+    /// Largest overlap / radius over all contacts.
+    pub max_overlap_ratio: f64,
+    /// Whether each wall is active (the gate opens).
+    pub wall_active: Vec<bool>,
+}
+
+/// A message to the recorder.
+#[derive(Clone, Debug)]
+pub enum Message {
+    /// Scene description, first.
+    Scene(SceneInfo),
+    /// An output frame.
+    Frame(Frame),
+    /// A text event at simulated time `t` (s).
+    Event {
+        /// Time (s).
+        t: f64,
+        /// What happened.
+        text: String,
+        /// Severity: "INFO", "WARN" or "ERROR".
+        level: &'static str,
+    },
+}

@@ -1,0 +1,59 @@
+//! The run summary written beside the recording as `NAME.summary.json`.
+
+use serde::Serialize;
+
+/// One point of the discharge curve.
+#[derive(Clone, Debug, Serialize)]
+pub struct DischargePoint {
+    /// Time (s).
+    pub t_s: f64,
+    /// Particles discharged by then.
+    pub count: usize,
+    /// Mass discharged by then (kg).
+    pub mass_kg: f64,
+}
+
+/// What a run did, in numbers.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Spatial dimension.
+    pub dimension: usize,
+    /// Integrator name.
+    pub integrator: String,
+    /// Time step (s).
+    pub dt: f64,
+    /// Steps taken (settling included).
+    pub steps: u64,
+    /// Simulated time at the end (s); the discharge starts at 0.
+    pub sim_time_s: f64,
+    /// Settling time before t = 0 (s).
+    pub settle_time_s: f64,
+    /// Wall-clock time of the stepping (s).
+    pub wall_time_s: f64,
+    /// Particle-steps per wall-clock second.
+    pub particle_steps_per_s: f64,
+    /// Threads used.
+    pub threads: usize,
+    /// Particles at the start.
+    pub particles_initial: usize,
+    /// Particles at the end.
+    pub particles_final: usize,
+    /// Particles discharged.
+    pub discharged: usize,
+    /// Discharge curve (time, count, mass), at the output frame rate.
+    pub discharge_series: Vec<DischargePoint>,
+    /// Mass model of the 2-D particles.
+    pub mass_model: String,
+    /// Damping readings (particle-particle, particle-wall).
+    pub damping: [String; 2],
+    /// "completed", "interrupted" or "blown_up".
+    pub status: String,
+    /// Why the run stopped early, if it did.
+    pub stop_reason: Option<String>,
+    /// Output frames written.
+    pub frames: u64,
+    /// The recording, if one was written.
+    pub recording: Option<String>,
+}
