@@ -234,6 +234,7 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
     let start = Instant::now();
     let mut last_progress = Instant::now();
     let mut sent_events = 0;
+    let mut empty = false;
     let send_frame = |w: &World, log: &RunLog, frames: &mut u64| -> Option<String> {
         let f = frame(w, log);
         let g = guard(w, opts.max_overlap_ratio, f.max_overlap_ratio);
@@ -275,6 +276,10 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
                     stop = Some(Stop::BlowUp(reason));
                 }
             }
+            if w.particles.is_empty() && log.discharged > 0 {
+                empty = true;
+                break;
+            }
             if opts.progress && last_progress.elapsed().as_secs_f64() > 2.0 {
                 last_progress = Instant::now();
                 let el = start.elapsed().as_secs_f64();
@@ -295,6 +300,10 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
     });
     let wall_time = start.elapsed().as_secs_f64();
     let (status, reason) = match &stop {
+        None if empty => (
+            "completed".to_string(),
+            Some("the silo is empty".to_string()),
+        ),
         None => ("completed".to_string(), None),
         Some(Stop::Interrupted) => (
             "interrupted".to_string(),

@@ -732,10 +732,9 @@ fn key_at(src: &str, span: Option<std::ops::Range<usize>>) -> String {
                 .map(|s| s.trim().to_string())
         })
         .unwrap_or_default();
-    let line = src[span.start.min(src.len())..]
-        .lines()
-        .next()
-        .unwrap_or("");
+    let at = span.start.min(src.len());
+    let line_start = src[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = src[line_start..].lines().next().unwrap_or("");
     let key = line.split('=').next().unwrap_or("").trim();
     match (section.is_empty(), key.is_empty() || key.starts_with('[')) {
         (true, _) => key.to_string(),

@@ -1,0 +1,153 @@
+//! Engine properties: the grid finds exactly the brute-force pairs; results are bitwise the
+//! same on 1 and 2 threads; contact history survives rebuilds and compaction.
+
+use siloflow::driver;
+use siloflow::grid::{brute_force_pairs, NeighbourList};
+use siloflow::scenario::Scenario;
+use siloflow::world::World;
+
+const SCENE: &str = r#"
+[time]
+dt_s = 5.2711e-6
+duration_s = 0.0
+[silo]
+width_m = 0.2
+height_m = 0.6
+hopper_angle_deg = 30
+outlet_width_m = 0.04
+[particles]
+density_kg_m3 = 1033
+seed = 7
+classes = [{ diameter_m = 0.006, count = 300 }, { diameter_m = 0.0075, count = 300 }]
+[particles.fill]
+method = "lattice"
+settle_s = 0.02
+settle_damping = { restitution = 0.2 }
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+"#;
+
+fn settled_world(steps: usize, parallel: bool) -> World {
+    let scn = Scenario::from_str(SCENE, "engine").unwrap();
+    let (mut w, mut procs) = driver::setup(&scn);
+    w.parallel = parallel;
+    let mut log = driver::RunLog::default();
+    for _ in 0..steps {
+        for p in procs.iter_mut() {
+            p.before_step(&mut w, &mut log);
+        }
+        w.step();
+        for p in procs.iter_mut() {
+            p.after_step(&mut w, &mut log);
+        }
+    }
+    w
+}
+
+#[test]
+fn grid_finds_exactly_the_brute_force_pairs() {
+    let mut w = settled_world(3000, false);
+    let skin = w.nl.skin;
+    let mut nl = NeighbourList::new(skin);
+    nl.save_history(&w.particles);
+    nl.build(&mut w.particles);
+    let mut got: Vec<(u32, u32)> = (0..nl.len()).map(|k| (nl.first[k], nl.second[k])).collect();
+    got.sort();
+    let want = brute_force_pairs(&w.particles, skin);
+    assert!(!want.is_empty());
+    assert_eq!(got, want);
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_results() {
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| settled_world(15000, threads > 1))
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.contact_count() > 100, "the pile should be in contact");
+    assert_eq!(a.particles.id, b.particles.id);
+    for i in 0..a.particles.len() {
+        assert_eq!(a.particles.pos[i], b.particles.pos[i], "particle {i}");
+        assert_eq!(a.particles.vel[i], b.particles.vel[i]);
+        assert_eq!(a.particles.omega[i], b.particles.omega[i]);
+    }
+}
+
+#[test]
+fn contact_springs_survive_a_rebuild_keyed_by_ids() {
+    let mut w = settled_world(15000, false);
+    let before: Vec<(u32, u32, _)> = (0..w.nl.len())
+        .filter(|&k| w.nl.spring[k] != siloflow::math::Vector::zeros())
+        .map(|k| {
+            let (i, j) = (w.nl.first[k] as usize, w.nl.second[k] as usize);
+            (w.particles.id[i], w.particles.id[j], w.nl.spring[k])
+        })
+        .collect();
+    assert!(!before.is_empty());
+    // Remove one particle so slots shift, then rebuild.
+    w.remove_particle(0);
+    w.rebuild();
+    let removed_id = 0;
+    let mut found = 0;
+    for (a, b, s) in before
+        .iter()
+        .filter(|(a, b, _)| *a != removed_id && *b != removed_id)
+    {
+        let (ia, ib) = (w.nl.slot_of(*a).unwrap(), w.nl.slot_of(*b).unwrap());
+        let (lo, hi, sign) = if ia < ib {
+            (ia, ib, 1.0)
+        } else {
+            (ib, ia, -1.0)
+        };
+        let k = (w.nl.start[lo] as usize..w.nl.start[lo + 1] as usize)
+            .find(|&k| w.nl.second[k] as usize == hi)
+            .expect("touching pair must still be listed");
+        assert_eq!(w.nl.spring[k], *s * sign);
+        found += 1;
+    }
+    assert!(found > 100);
+}
+
+#[test]
+fn settled_pile_is_static_and_supported() {
+    // Static equilibrium: after settling with the gate closed, the walls carry the weight.
+    let scn = Scenario::from_str(
+        &SCENE.replace("settle_s = 0.02", "settle_s = 0.6"),
+        "engine",
+    )
+    .unwrap();
+    let (mut w, mut procs) = driver::setup(&scn);
+    procs.retain(|_| false); // keep the gate closed and the settling damping on
+    w.record_wall_forces = true;
+    let steps = (0.6 / w.dt) as usize;
+    let mut log = driver::RunLog::default();
+    for _ in 0..steps {
+        for p in procs.iter_mut() {
+            p.before_step(&mut w, &mut log);
+        }
+        w.step();
+    }
+    let weight: f64 = w.particles.mass.iter().sum::<f64>() * 9.81;
+    let mut fy = 0.0;
+    for rec in &w.wall_forces {
+        for r in rec.iter().filter(|r| r.wall != u32::MAX) {
+            fy += r.force.y;
+        }
+    }
+    // Force of the particles on the walls, downwards, equals their weight.
+    assert!(
+        (-fy - weight).abs() / weight < 0.02,
+        "walls carry {} N of {} N",
+        -fy,
+        weight
+    );
+    let ke = w.particles.kinetic_energy();
+    let pe_scale = weight * 0.006;
+    assert!(ke < 1e-3 * pe_scale, "kinetic energy {ke} J is not at rest");
+}

@@ -1,0 +1,303 @@
+//! The recording pipeline end to end, through the binary: a short run writes an `.rrd` that is
+//! read back (entities, points) with the Python rerun-sdk and verified with `rerun rrd verify`;
+//! an interrupted run (SIGTERM) and a run stopped by the blow-up guard keep a complete,
+//! verifiable recording and a summary saying why they stopped.
+//!
+//! Needs `pip install rerun-sdk==0.36.3` (.ci/run installs it). Outside CI, a machine without
+//! it skips the read-back with a message; under CI (env CI set) its absence fails the test.
+#![cfg(feature = "rerun")]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const TINY: &str = r#"
+name = "tiny"
+[time]
+dt_s = 5.2711e-6
+duration_s = 0.05
+[silo]
+width_m = 0.1
+height_m = 0.3
+hopper_angle_deg = 45
+outlet_width_m = 0.03
+[particles]
+density_kg_m3 = 1033
+classes = [{ diameter_m = 0.006, count = 60 }, { diameter_m = 0.0075, count = 60 }]
+[particles.fill]
+method = "lattice"
+settle_s = 0.05
+settle_damping = { restitution = 0.1 }
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+[output]
+frame_rate_hz = 100
+"#;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_siloflow")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("siloflow-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn python_rerun() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import rerun.experimental"])
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    if !ok && std::env::var_os("CI").is_some() {
+        panic!("CI needs the Python rerun-sdk: pip install rerun-sdk==0.36.3");
+    }
+    if !ok {
+        eprintln!(
+            "SKIPPED read-back: python3 -c 'import rerun' failed (pip install rerun-sdk==0.36.3)"
+        );
+    }
+    ok
+}
+
+fn verify(rrd: &Path) {
+    let out = Command::new("rerun")
+        .args(["rrd", "verify"])
+        .arg(rrd)
+        .output();
+    match out {
+        Ok(o) => assert!(
+            o.status.success(),
+            "rerun rrd verify failed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        ),
+        Err(e) => {
+            if std::env::var_os("CI").is_some() {
+                panic!("CI needs the `rerun` binary of rerun-sdk: {e}");
+            }
+            eprintln!("SKIPPED verify: no `rerun` binary ({e})");
+        }
+    }
+}
+
+fn read_back(rrd: &Path) -> serde_json::Value {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_rrd.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(rrd)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "read_rrd.py failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn summary(rrd: &Path) -> serde_json::Value {
+    let s = std::fs::read_to_string(rrd.with_extension("summary.json")).unwrap();
+    serde_json::from_str(&s).unwrap()
+}
+
+#[test]
+fn short_run_round_trip() {
+    let dir = scratch("roundtrip");
+    let scn = dir.join("tiny.toml");
+    std::fs::write(&scn, TINY).unwrap();
+    let rrd = dir.join("tiny.rrd");
+    let st = Command::new(bin())
+        .arg("run")
+        .arg(&scn)
+        .arg("--out")
+        .arg(&rrd)
+        .args(["--threads", "2"])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let s = summary(&rrd);
+    for key in [
+        "scenario",
+        "dimension",
+        "integrator",
+        "dt",
+        "steps",
+        "sim_time_s",
+        "wall_time_s",
+        "particle_steps_per_s",
+        "particles_initial",
+        "particles_final",
+        "discharged",
+        "discharge_series",
+    ] {
+        assert!(s.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["particles_initial"], 120);
+    assert_eq!(s["dimension"], 2);
+    let n_final = s["particles_final"].as_u64().unwrap();
+    let discharged = s["discharged"].as_u64().unwrap();
+    assert_eq!(
+        n_final + discharged,
+        120,
+        "particles are conserved: in the silo + discharged"
+    );
+    if !python_rerun() {
+        return;
+    }
+    verify(&rrd);
+    let r = read_back(&rrd);
+    let ents = r["entities"].as_object().unwrap();
+    for e in [
+        "/silo/particles",
+        "/silo/walls",
+        "/plots/kinetic_energy",
+        "/plots/particles",
+        "/plots/discharged",
+        "/plots/max_overlap_ratio",
+        "/events",
+    ] {
+        assert!(ents.contains_key(e), "recording lacks {e}: {r}");
+    }
+    // 0.1 s at 100 frames/s, plus the initial frame and possibly a final partial one.
+    let frames = ents["/silo/particles"].as_u64().unwrap();
+    assert!((11..=12).contains(&frames), "{r}");
+    assert_eq!(s["frames"].as_u64().unwrap(), frames);
+    assert_eq!(r["last_points"].as_u64().unwrap(), n_final, "{r}");
+    assert!(r["timelines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|t| t == "sim_time"));
+    assert!(
+        r["last_min_view_y"].as_f64().unwrap() < 0.0,
+        "y must be logged negated: {r}"
+    );
+    assert_eq!(r["blueprints"], 1);
+}
+
+#[test]
+fn sigterm_keeps_a_complete_recording() {
+    let dir = scratch("sigterm");
+    let scn = dir.join("long.toml");
+    // Three beans in a closed box for 1000 s: far longer than the 3 s before the signal.
+    let long = r#"
+[time]
+dt_s = 5e-6
+duration_s = 1000.0
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+[[walls]]
+a_m = [0.0, 0.0]
+b_m = [0.1, 0.0]
+[[bodies]]
+diameter_m = 0.006
+position_m = [0.05, 0.05]
+[[bodies]]
+diameter_m = 0.006
+position_m = [0.06, 0.07]
+velocity_m_s = [-0.2, 0.0]
+"#;
+    std::fs::write(&scn, long).unwrap();
+    let rrd = dir.join("long.rrd");
+    let mut child = Command::new(bin())
+        .arg("run")
+        .arg(&scn)
+        .arg("--out")
+        .arg(&rrd)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let k = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let st = child.wait().unwrap();
+    assert_eq!(st.code(), Some(130));
+    let s = summary(&rrd);
+    assert_eq!(s["status"], "interrupted");
+    if python_rerun() {
+        verify(&rrd);
+        let r = read_back(&rrd);
+        assert!(
+            r["entities"]["/silo/particles"].as_u64().unwrap() > 1,
+            "{r}"
+        );
+    }
+}
+
+#[test]
+fn blow_up_stops_with_the_cause_and_keeps_the_recording() {
+    let dir = scratch("blowup");
+    let scn = dir.join("unstable.toml");
+    // 40x the paper's dt with stiff undamped contacts: unstable, refused by check ...
+    let src = TINY.replace("dt_s = 5.2711e-6", "dt_s = 2e-4");
+    std::fs::write(&scn, &src).unwrap();
+    let rrd = dir.join("unstable.rrd");
+    let st = Command::new(bin())
+        .arg("run")
+        .arg(&scn)
+        .arg("--out")
+        .arg(&rrd)
+        .status()
+        .unwrap();
+    assert_eq!(st.code(), Some(3), "an unstable scenario must be refused");
+    // ... and stopped by the guard when forced.
+    let st = Command::new(bin())
+        .arg("run")
+        .arg(&scn)
+        .arg("--out")
+        .arg(&rrd)
+        .arg("--force")
+        .status()
+        .unwrap();
+    assert_eq!(st.code(), Some(4));
+    let s = summary(&rrd);
+    assert_eq!(s["status"], "blown_up");
+    let why = s["stop_reason"].as_str().unwrap();
+    assert!(
+        why.contains("step") && (why.contains("overlap") || why.contains("non-finite")),
+        "{why}"
+    );
+    if python_rerun() {
+        verify(&rrd);
+    }
+}
+
+#[test]
+fn check_reports_numbers_and_refuses_unstable() {
+    let dir = scratch("check");
+    let scn = dir.join("tiny.toml");
+    std::fs::write(&scn, TINY).unwrap();
+    let o = Command::new(bin()).arg("check").arg(&scn).output().unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("STABLE") && text.contains("t_c/dt") && text.contains("mass"),
+        "{text}"
+    );
+    std::fs::write(
+        &scn,
+        TINY.replace(
+            "duration_s = 0.05",
+            "duration_s = 0.05\nintegrator = \"paper_central_difference\"",
+        ),
+    )
+    .unwrap();
+    let o = Command::new(bin()).arg("check").arg(&scn).output().unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("UNSTABLE"));
+    std::fs::write(
+        &scn,
+        TINY.replace("outlet_width_m = 0.03", "outlet_width_m = 0.3"),
+    )
+    .unwrap();
+    let o = Command::new(bin()).arg("check").arg(&scn).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("silo.outlet_width_m"));
+}

@@ -1,0 +1,164 @@
+//! Strict scenario parsing: each mistake names its key and line, and says what to do.
+
+use siloflow::scenario::Scenario;
+
+const GOOD: &str = r#"
+[time]
+dt_s = 5e-6
+duration_s = 0.1
+
+[silo]
+width_m = 0.4
+height_m = 1.2
+hopper_angle_deg = 45
+outlet_width_m = 0.06
+
+[particles]
+density_kg_m3 = 1033
+classes = [{ diameter_m = 0.006, count = 100 }]
+
+[particles.fill]
+method = "lattice"
+settle_s = 0.1
+
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+"#;
+
+fn err(src: &str) -> siloflow::scenario::ScenarioError {
+    Scenario::from_str(src, "t").expect_err("should be refused")
+}
+
+#[test]
+fn good_file_parses_with_table1_defaults() {
+    let s = Scenario::from_str(GOOD, "t").unwrap();
+    assert_eq!(s.pp.kn, 2.8322e4);
+    assert_eq!(s.pw.mu, 0.35);
+    assert_eq!(s.build_world().particles.len(), 100);
+}
+
+#[test]
+fn unknown_key_without_unit_is_named_with_its_line() {
+    let e = err(&GOOD.replace("width_m = 0.4", "width = 0.4"));
+    assert_eq!(e.line, Some(7), "{e}");
+    assert!(e.message.contains("unknown field `width`"), "{e}");
+    assert!(e.message.contains("unit"), "{e}");
+    assert!(e.key.starts_with("silo"), "{e}");
+}
+
+#[test]
+fn wrong_type_is_named() {
+    let e = err(&GOOD.replace("dt_s = 5e-6", "dt_s = \"small\""));
+    assert_eq!(e.line, Some(3), "{e}");
+    assert_eq!(e.key, "time.dt_s", "{e}");
+    assert!(e.message.contains("expected f64"), "{e}");
+}
+
+#[test]
+fn negative_size_is_refused() {
+    let e = err(&GOOD.replace("diameter_m = 0.006", "diameter_m = -0.006"));
+    assert_eq!(e.key, "particles.classes.0.diameter_m");
+    assert_eq!(e.line, Some(14), "{e}");
+    assert!(e.message.contains("positive"));
+}
+
+#[test]
+fn outlet_wider_than_silo_is_refused() {
+    let e = err(&GOOD.replace("outlet_width_m = 0.06", "outlet_width_m = 0.5"));
+    assert_eq!(e.key, "silo.outlet_width_m");
+    assert_eq!(e.line, Some(10));
+    assert!(e.message.contains("narrower"), "{e}");
+}
+
+#[test]
+fn particles_that_cannot_fit_are_refused() {
+    let e = err(&GOOD.replace("count = 100", "count = 100000"));
+    assert_eq!(e.key, "particles.classes");
+    assert!(e.message.contains("do not fit"), "{e}");
+}
+
+#[test]
+fn missing_damping_says_which_readings_exist() {
+    let e = err(&GOOD.replace(
+        "[materials.particle_wall]\ndamping = { restitution = 0.5 }",
+        "",
+    ));
+    assert_eq!(e.key, "materials.particle_wall.damping");
+    assert!(
+        e.message.contains("gamma_per_s") && e.message.contains("eta_n_s_per_m"),
+        "{e}"
+    );
+}
+
+#[test]
+fn two_damping_readings_at_once_are_refused() {
+    let e = err(&GOOD.replacen(
+        "damping = { restitution = 0.5 }",
+        "damping = { restitution = 0.5, gamma_per_s = 3.0 }",
+        1,
+    ));
+    assert_eq!(e.key, "materials.particle_particle.damping");
+    assert_eq!(e.line, Some(21), "{e}");
+}
+
+#[test]
+fn restitution_out_of_range_is_refused() {
+    let e = err(&GOOD.replacen("restitution = 0.5", "restitution = 1.5", 1));
+    assert_eq!(e.key, "materials.particle_particle.damping.restitution");
+}
+
+#[test]
+fn unknown_integrator_lists_the_choices() {
+    let e = err(&GOOD.replace("duration_s = 0.1", "duration_s = 0.1\nintegrator = \"rk4\""));
+    assert_eq!(e.key, "time.integrator");
+    assert!(e.message.contains("velocity_verlet"), "{e}");
+}
+
+#[test]
+fn three_d_is_refused_for_now() {
+    let e = err(&format!("dimension = 3\n{GOOD}"));
+    assert_eq!(e.key, "dimension");
+    assert_eq!(e.line, Some(1));
+}
+
+#[test]
+fn overlapping_bodies_are_refused() {
+    let src = r#"
+[time]
+dt_s = 1e-6
+duration_s = 0.1
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+[[bodies]]
+diameter_m = 0.006
+position_m = [0.0, 0.0]
+[[bodies]]
+diameter_m = 0.006
+position_m = [0.004, 0.0]
+"#;
+    let e = err(src);
+    assert_eq!(e.key, "bodies.1.position_m");
+    assert_eq!(e.line, Some(14), "{e}");
+}
+
+#[test]
+fn shipped_scenarios_parse_and_only_the_literal_one_is_unstable() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios");
+    let mut seen = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            let stable = siloflow::check::check(&s).is_stable();
+            let literal = p.file_stem().unwrap() == "paper_literal_damping";
+            assert_eq!(stable, !literal, "{}", p.display());
+            seen += 1;
+        }
+    }
+    assert!(seen >= 3);
+}
