@@ -120,7 +120,6 @@ impl Logger {
 
     fn frame(&mut self, f: Frame) -> rerun::RecordingStreamResult<()> {
         set_sim_time(&self.rec, f.t);
-        self.rec.set_time_sequence("step", f.step as i64);
         if let (Some(g), Some(scene)) = (self.gate, &self.scene) {
             let active = f.wall_active.get(g).copied().unwrap_or(false);
             if active != self.gate_drawn || f.step == 0 {
