@@ -116,7 +116,16 @@ pub fn check(scn: &Scenario) -> CheckReport {
         (m, r, scn.mass_model.inertia(m, r))
     };
     let mut laws: Vec<(&str, ContactLaw, ContactLaw)> = vec![("", scn.pp, scn.pw)];
-    if let Some(d) = scn.fill.as_ref().and_then(|f| f.settle_damping) {
+    if let Some(crate::scenario::Fill {
+        method:
+            crate::scenario::FillMethod::Lattice {
+                settle_damping: Some(d),
+                ..
+            },
+        ..
+    }) = &scn.fill
+    {
+        let d = *d;
         let with = |l: ContactLaw, d: Damping| ContactLaw { damping: d, ..l };
         laws.push(("settling: ", with(scn.pp, d), with(scn.pw, d)));
     }

@@ -54,6 +54,15 @@ struct RunArgs {
     /// Run even if `check` finds the time step unstable.
     #[arg(long)]
     force: bool,
+    /// Continue from a state saved with --save-state (bitwise as the uninterrupted run).
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// Save the final state (positions, velocities, spins, contact springs) to this file.
+    #[arg(long)]
+    save_state: Option<PathBuf>,
+    /// Settle the lattice fill again instead of reusing recordings/cache/.
+    #[arg(long)]
+    no_cache: bool,
 }
 
 fn fail_scenario(e: ScenarioError) -> i32 {
@@ -148,6 +157,11 @@ fn run(scn: Scenario, args: RunArgs, out: &Path) -> i32 {
     let sim = {
         let scn = scn.clone();
         let duration = args.duration;
+        let start = driver::StartFrom {
+            resume: args.resume.clone(),
+            cache_dir: (!args.no_cache).then(|| PathBuf::from("recordings/cache")),
+            save_state: args.save_state.clone(),
+        };
         std::thread::Builder::new()
             .name("simulation".into())
             .spawn(move || {
@@ -158,7 +172,7 @@ fn run(scn: Scenario, args: RunArgs, out: &Path) -> i32 {
                     progress: true,
                     max_overlap_ratio: 0.5,
                 };
-                driver::run(&scn, &opts, &tx)
+                driver::run(&scn, &opts, &start, &tx)
                 // tx dropped here: the recorder finishes the file.
             })
             .expect("simulation thread")
@@ -166,7 +180,12 @@ fn run(scn: Scenario, args: RunArgs, out: &Path) -> i32 {
     let summary = sim.join();
     let rec_result = recorder.map(|h| h.join());
     let mut summary = match summary {
-        Ok(s) => s,
+        Ok(Ok(s)) => s,
+        Ok(Err(e)) => {
+            eprintln!("error: {e}");
+            let _ = rec_result;
+            return 2;
+        }
         Err(_) => {
             eprintln!(
                 "error: the simulation thread panicked; the recording written so far is kept"

@@ -7,33 +7,57 @@
 //! recorder through the given sender. It returns the [`Summary`].
 
 use crate::contact::{ContactLaw, Damping};
+use crate::inflow::{Band, DischargeMode, Inflow, Outflow};
+use crate::math::Vector;
 use crate::math::{Real, DIM};
 use crate::particles::MassModel;
+use crate::pressure::SegmentSummary;
+use crate::pressure::WallPressure;
 use crate::scenario::Scenario;
+use crate::scenario::{Fill, FillMethod};
 use crate::snapshot::{Frame, Message, SceneInfo, WallGeom};
+use crate::strata::Strata;
 use crate::summary::{DischargePoint, Summary};
 use crate::world::World;
+use crate::world::WorldState;
 use crossbeam_channel::Sender;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// What the processes may report and the driver collects.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunLog {
     /// Particles discharged (removed below the outlet) since t = 0.
     pub discharged: usize,
     /// Their mass (kg).
     pub discharged_mass: Real,
+    /// Particles inserted by an inflow.
+    pub inserted: usize,
+    /// Their volume in the mass model's sense (m^3).
+    pub inserted_volume: Real,
+    /// Discharged particles that re-entered at the top (constant mass flow).
+    pub reinserted: usize,
+    /// Steps on which an insertion found no free spot and waited.
+    pub insert_retries: u64,
     /// Text events (time s, text).
     pub events: Vec<(Real, String)>,
 }
 
-/// A scene's hook into the step loop.
+/// A scene's hook into the step loop (MercuryDPM's actionsBeforeTimeStep / AfterTimeStep).
 pub trait Process: Send {
     /// Called before each step.
     fn before_step(&mut self, _world: &mut World, _log: &mut RunLog) {}
     /// Called after each step.
     fn after_step(&mut self, _world: &mut World, _log: &mut RunLog) {}
+    /// The process's own state, for saved states (default: none).
+    fn save(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+    /// Restores what [`Process::save`] returned.
+    fn load(&mut self, _v: &serde_json::Value) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// Settling: the fill relaxes under a (usually stronger) settling damping until t = 0, then the
@@ -74,24 +98,6 @@ impl Process for Gate {
     }
 }
 
-/// Varied mass-flow discharge: particles that fall below `y_remove` are counted and removed.
-pub struct Outflow {
-    /// Removal height (m).
-    pub y_remove: Real,
-}
-
-impl Process for Outflow {
-    fn after_step(&mut self, w: &mut World, log: &mut RunLog) {
-        for i in 0..w.particles.len() {
-            if w.particles.pos[i].y < self.y_remove && !w.particles.remove[i] {
-                log.discharged += 1;
-                log.discharged_mass += w.particles.mass[i];
-                w.remove_particle(i);
-            }
-        }
-    }
-}
-
 /// How a run is driven from outside.
 pub struct RunOptions<'a> {
     /// Override of the scenario's duration (s).
@@ -123,31 +129,200 @@ fn damping_name(d: &Damping) -> String {
     }
 }
 
-/// The processes a scenario needs, and the world adjusted for them (settling damping, start time).
-pub fn setup(scn: &Scenario) -> (World, Vec<Box<dyn Process>>) {
+/// A world with its processes and measurements, ready to step.
+pub struct Scene {
+    /// The world.
+    pub world: World,
+    /// The processes, in the order they run.
+    pub procs: Vec<Box<dyn Process>>,
+    /// Wall pressure accumulator, when the scenario measures pressure.
+    pub pressure: Option<WallPressure>,
+    /// Counters of the processes.
+    pub log: RunLog,
+}
+
+/// Builds the scene of a scenario: the world (adjusted for settling), the processes it needs
+/// (settling, gate, strata, inflow, outflow) and the pressure measurement.
+pub fn setup(scn: &Scenario) -> Scene {
     let mut w = scn.build_world();
     let mut procs: Vec<Box<dyn Process>> = Vec::new();
+    let silo = scn.silo.as_ref();
     if let Some(fill) = &scn.fill {
-        w.time = -fill.settle_s;
-        if let Some(d) = fill.settle_damping {
-            w.pp.damping = d;
-            w.pw.damping = d;
+        match &fill.method {
+            FillMethod::Lattice {
+                settle_s,
+                settle_damping,
+            } => {
+                w.time = -settle_s;
+                if let Some(d) = settle_damping {
+                    w.pp.damping = *d;
+                    w.pw.damping = *d;
+                }
+                procs.push(Box::new(Settle {
+                    pp: scn.pp,
+                    pw: scn.pw,
+                    done: false,
+                }));
+            }
+            FillMethod::Inflow {
+                rate_ml_s,
+                inlet_width_m,
+                inlet_speed_m_s,
+            } => {
+                let s = silo.expect("validated: a fill has a silo");
+                let dmax = fill.classes.iter().map(|c| c.diameter).fold(0.0, Real::max);
+                let c = 0.5 * s.width;
+                let band = Band {
+                    x0: c - 0.5 * inlet_width_m,
+                    x1: c + 0.5 * inlet_width_m,
+                    y0: s.height - 4.0 * dmax,
+                    y1: s.height - 0.5 * dmax,
+                };
+                procs.push(Box::new(Inflow::new(
+                    rate_ml_s * 1e-6,
+                    fill.classes.clone(),
+                    band,
+                    Vector::new(0.0, -inlet_speed_m_s),
+                    scn.density,
+                    scn.mass_model,
+                    scn.strata_fill_period_s,
+                    fill.seed,
+                )));
+            }
+            FillMethod::State { .. } => {}
         }
-        procs.push(Box::new(Settle {
-            pp: scn.pp,
-            pw: scn.pw,
-            done: false,
-        }));
     }
-    if scn.silo.is_some() {
-        if let Some(g) = w.walls.find("gate") {
-            procs.push(Box::new(Gate { wall: g }));
+    if let Some(s) = silo {
+        if scn.discharge != DischargeMode::Closed {
+            if let Some(g) = w.walls.find("gate") {
+                procs.push(Box::new(Gate { wall: g }));
+            }
         }
-        procs.push(Box::new(Outflow {
-            y_remove: -scn.removal_depth,
-        }));
+        if let Some(h) = scn.strata_layer_m {
+            procs.push(Box::new(Strata::new(h)));
+        }
+        let dmax = scn.class_diameters().into_iter().fold(0.006, Real::max);
+        procs.push(Box::new(Outflow::new(
+            -scn.removal_depth,
+            scn.discharge,
+            Band {
+                x0: 0.0,
+                x1: s.width,
+                y0: s.height - 3.0 * dmax,
+                y1: s.height - 0.5 * dmax,
+            },
+            scn.density,
+            scn.mass_model,
+            scn.fill.as_ref().map_or(1, |f| f.seed),
+        )));
     }
-    (w, procs)
+    let pressure = scn.pressure.as_ref().map(|pc| {
+        w.record_wall_forces = true;
+        let walls: Vec<usize> = (0..w.walls.len())
+            .filter(|&i| w.walls.list[i].name != "gate")
+            .collect();
+        WallPressure::new(&w, walls, pc.segments, pc.thickness_m, pc.window)
+    });
+    Scene {
+        world: w,
+        procs,
+        pressure,
+        log: RunLog::default(),
+    }
+}
+
+impl Scene {
+    /// One step: processes before, the world's step, processes after, pressure binning.
+    pub fn step(&mut self) {
+        for p in self.procs.iter_mut() {
+            p.before_step(&mut self.world, &mut self.log);
+        }
+        self.world.step();
+        for p in self.procs.iter_mut() {
+            p.after_step(&mut self.world, &mut self.log);
+        }
+        if let Some(pr) = self.pressure.as_mut() {
+            pr.accumulate(&self.world);
+        }
+    }
+
+    /// The whole state, for `--save-state` and resuming.
+    pub fn save_state(&self, scenario: &str) -> SavedState {
+        SavedState {
+            format: STATE_FORMAT.to_string(),
+            scenario: scenario.to_string(),
+            world: self.world.export(),
+            log: self.log.clone(),
+            processes: self.procs.iter().map(|p| p.save()).collect(),
+            pressure: self.pressure.clone(),
+        }
+    }
+
+    /// Restores a state saved from a scene of the same scenario.
+    pub fn load_state(&mut self, s: SavedState) -> Result<(), String> {
+        if s.format != STATE_FORMAT {
+            return Err(format!(
+                "state format \"{}\" is not \"{STATE_FORMAT}\"",
+                s.format
+            ));
+        }
+        if s.processes.len() != self.procs.len() {
+            return Err(format!(
+                "the state has {} processes, this scenario {}: it was saved from another scenario ({})",
+                s.processes.len(),
+                self.procs.len(),
+                s.scenario
+            ));
+        }
+        self.world.import(s.world)?;
+        for (p, v) in self.procs.iter_mut().zip(&s.processes) {
+            p.load(v)?;
+        }
+        self.log = s.log;
+        if let (Some(mine), Some(theirs)) = (self.pressure.as_mut(), s.pressure) {
+            *mine = theirs;
+        }
+        Ok(())
+    }
+}
+
+/// Version tag of saved states.
+pub const STATE_FORMAT: &str = "siloflow-state-1";
+
+/// A saved run: world, process states, counters and pressure averages. JSON keeps every f64
+/// exactly (shortest round-trip digits), so a resumed run continues bitwise.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct SavedState {
+    /// [`STATE_FORMAT`].
+    pub format: String,
+    /// Scenario it came from.
+    pub scenario: String,
+    /// The world.
+    pub world: WorldState,
+    /// Counters.
+    pub log: RunLog,
+    /// Per process, its own state.
+    pub processes: Vec<serde_json::Value>,
+    /// Pressure accumulators.
+    pub pressure: Option<WallPressure>,
+}
+
+impl SavedState {
+    /// Writes the state as JSON.
+    pub fn write(&self, path: &Path) -> Result<(), String> {
+        let f = std::fs::File::create(path)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        serde_json::to_writer(std::io::BufWriter::new(f), self)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    }
+
+    /// Reads a state written by [`SavedState::write`].
+    pub fn read(path: &Path) -> Result<SavedState, String> {
+        let f = std::fs::File::open(path)
+            .map_err(|e| format!("cannot read the state {}: {e}", path.display()))?;
+        serde_json::from_reader(std::io::BufReader::new(f))
+            .map_err(|e| format!("{} is not a siloflow state: {e}", path.display()))
+    }
 }
 
 fn frame(w: &World, log: &RunLog) -> Frame {
@@ -159,12 +334,38 @@ fn frame(w: &World, log: &RunLog) -> Frame {
         pos: p.pos.iter().map(|x| [x[0] as f32, x[1] as f32]).collect(),
         radius: p.radius.iter().map(|&r| r as f32).collect(),
         class: p.class.clone(),
+        stratum: p.stratum.clone(),
         kinetic_energy: p.kinetic_energy(),
         count: p.len(),
         discharged: log.discharged,
         max_overlap_ratio: w.max_overlap_ratio(),
         wall_active: w.walls.list.iter().map(|w| w.active).collect(),
     }
+}
+
+/// A key for the settled fill of a scenario: everything that shapes the fill, hashed (FNV-1a).
+pub fn fill_cache_key(scn: &Scenario) -> String {
+    let text = format!(
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{}|{:?}|{}|{:?}|{}|{:?}|{:?}",
+        scn.silo,
+        scn.fill,
+        scn.pp,
+        scn.pw,
+        scn.mass_model,
+        scn.density,
+        scn.gravity,
+        scn.dt,
+        scn.integrator,
+        scn.skin,
+        scn.walls.iter().map(|w| (w.a, w.b)).collect::<Vec<_>>(),
+        scn.pressure.is_some()
+    );
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{}-{h:016x}", env!("CARGO_PKG_VERSION"))
 }
 
 /// The guard: a non-finite state or an overlap beyond `max_ratio` of a radius stops the run.
@@ -187,17 +388,117 @@ pub fn guard(w: &World, max_ratio: Real, overlap: Real) -> Option<String> {
     None
 }
 
-/// Runs a scenario, sending messages to `tx`. Returns the summary (its `status` says how it ended).
-pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
-    let (mut w, mut procs) = setup(scn);
+/// Least-squares slope of (t, y) points (units of y per second), if there are two or more.
+fn slope(pts: &[(Real, Real)]) -> Option<Real> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as Real;
+    let mt = pts.iter().map(|p| p.0).sum::<Real>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<Real>() / n;
+    let sxx: Real = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let sxy: Real = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// Mean flow rate over the steady part of a discharge curve: a least-squares slope over the
+/// points where the discharged count lies between 10 % and 60 % of the particles at t = 0
+/// (varied mass flow, before the hopper empties), or over the second half of the run
+/// (constant mass flow). Returns (kg/s, particles/s, window start s, window end s).
+pub fn steady_flow_rate(
+    series: &[DischargePoint],
+    n0: usize,
+    constant: bool,
+) -> Option<(Real, Real, Real, Real)> {
+    let pts: Vec<&DischargePoint> = if constant {
+        let t_end = series.last()?.t_s;
+        series.iter().filter(|p| p.t_s >= 0.5 * t_end).collect()
+    } else {
+        let lo = 0.1 * n0 as Real;
+        let hi = 0.6 * n0 as Real;
+        series
+            .iter()
+            .filter(|p| (p.count as Real) >= lo && (p.count as Real) <= hi)
+            .collect()
+    };
+    let m = slope(&pts.iter().map(|p| (p.t_s, p.mass_kg)).collect::<Vec<_>>())?;
+    let c = slope(
+        &pts.iter()
+            .map(|p| (p.t_s, p.count as Real))
+            .collect::<Vec<_>>(),
+    )?;
+    Some((m, c, pts.first()?.t_s, pts.last()?.t_s))
+}
+
+/// Where a run starts from, besides the scenario itself.
+#[derive(Clone, Debug, Default)]
+pub struct StartFrom {
+    /// Resume from this saved state.
+    pub resume: Option<std::path::PathBuf>,
+    /// Cache settled lattice fills here (and reuse them).
+    pub cache_dir: Option<std::path::PathBuf>,
+    /// Save the final state here.
+    pub save_state: Option<std::path::PathBuf>,
+}
+
+/// Runs a scenario, sending messages to `tx`. Returns the summary (its `status` says how it
+/// ended), or an error when a state to start from cannot be used.
+pub fn run(
+    scn: &Scenario,
+    opts: &RunOptions,
+    start: &StartFrom,
+    tx: &Sender<Message>,
+) -> Result<Summary, String> {
+    let mut scene = setup(scn);
+    let mut started_from = "scenario".to_string();
+    let mut need_cache: Option<std::path::PathBuf> = None;
+    if let Some(Fill {
+        method: FillMethod::State { path },
+        ..
+    }) = &scn.fill
+    {
+        scene.load_state(SavedState::read(path)?)?;
+        started_from = format!("state {}", path.display());
+    }
+    if let Some(path) = &start.resume {
+        scene.load_state(SavedState::read(path)?)?;
+        started_from = format!("resumed from {}", path.display());
+    } else if let (
+        Some(dir),
+        Some(Fill {
+            method: FillMethod::Lattice { .. },
+            ..
+        }),
+    ) = (&start.cache_dir, &scn.fill)
+    {
+        let path = dir.join(format!("{}-{}.state.json", scn.name, fill_cache_key(scn)));
+        if path.exists() {
+            match SavedState::read(&path).and_then(|s| scene.load_state(s)) {
+                Ok(()) => started_from = format!("cached settled fill {}", path.display()),
+                Err(e) => {
+                    eprintln!("warning: ignoring the cached fill ({e}); settling again");
+                    scene = setup(scn);
+                    need_cache = Some(path);
+                }
+            }
+        } else {
+            need_cache = Some(path);
+        }
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.max(1))
         .build()
         .expect("thread pool");
-    w.parallel = opts.threads > 1;
+    scene.world.parallel = opts.threads > 1;
     let duration = opts.duration.unwrap_or(scn.duration);
-    let settle = -w.time;
-    let n0 = w.particles.len();
+    let settle = match &scn.fill {
+        Some(Fill {
+            method: FillMethod::Lattice { settle_s, .. },
+            ..
+        }) => *settle_s,
+        _ => 0.0,
+    };
+    let n0 = scene.world.particles.len();
     let _ = tx.send(Message::Scene(SceneInfo {
         scenario: scn.name.clone(),
         description: format!(
@@ -208,7 +509,8 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
                 .map(|f| format!(" ({f})"))
                 .unwrap_or_default()
         ),
-        walls: w
+        walls: scene
+            .world
             .walls
             .list
             .iter()
@@ -219,86 +521,110 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
             })
             .collect(),
         class_diameters: scn.class_diameters().iter().map(|&d| d as f32).collect(),
+        pressure_walls: scene
+            .pressure
+            .as_ref()
+            .map(|p| {
+                p.walls
+                    .iter()
+                    .map(|&w| scene.world.walls.list[w].name.clone())
+                    .collect()
+            })
+            .unwrap_or_default(),
+        pressure_segments: scene.pressure.as_ref().map_or(0, |p| p.segments),
+        strata: scn.strata_layer_m.is_some() || scn.strata_fill_period_s.is_some(),
     }));
     let frame_every = ((1.0 / (scn.frame_rate * scn.dt)).round() as u64).max(1);
-    let mut log = RunLog::default();
     let mut series = vec![DischargePoint {
-        t_s: 0.0,
-        count: 0,
-        mass_kg: 0.0,
+        t_s: scene.world.time.max(0.0),
+        count: scene.log.discharged,
+        mass_kg: scene.log.discharged_mass,
     }];
     let mut frames = 0u64;
     let mut particle_steps: f64 = 0.0;
-    let total_steps = ((duration + settle) / scn.dt).round() as u64;
+    let t_end = duration;
+    let steps_left = ((t_end - scene.world.time) / scn.dt).round().max(0.0) as u64;
+    let total_steps = scene.world.steps + steps_left;
+    let steps0 = scene.world.steps;
     let mut stop: Option<Stop> = None;
-    let start = Instant::now();
+    let start_time = Instant::now();
     let mut last_progress = Instant::now();
-    let mut sent_events = 0;
+    let mut sent_events = scene.log.events.len();
     let mut empty = false;
-    let send_frame = |w: &World, log: &RunLog, frames: &mut u64| -> Option<String> {
-        let f = frame(w, log);
-        let g = guard(w, opts.max_overlap_ratio, f.max_overlap_ratio);
+    let send_frame = |scene: &mut Scene, frames: &mut u64| -> Option<String> {
+        let f = frame(&scene.world, &scene.log);
+        let g = guard(&scene.world, opts.max_overlap_ratio, f.max_overlap_ratio);
+        let t = f.t;
         let _ = tx.send(Message::Frame(f));
+        if let Some(pr) = scene.pressure.as_mut() {
+            let walls = pr.take_frame(&scene.world);
+            let _ = tx.send(Message::Pressure { t, walls });
+        }
         *frames += 1;
         g
     };
-    if let Some(reason) = send_frame(&w, &log, &mut frames) {
+    if let Some(reason) = send_frame(&mut scene, &mut frames) {
         stop = Some(Stop::BlowUp(reason));
     }
     pool.install(|| {
-        while stop.is_none() && w.steps < total_steps {
+        while stop.is_none() && scene.world.steps < total_steps {
             if opts.stop.load(Ordering::Relaxed) {
                 stop = Some(Stop::Interrupted);
                 break;
             }
-            for p in procs.iter_mut() {
-                p.before_step(&mut w, &mut log);
+            if need_cache.is_some() && scene.world.time >= -0.5 * scn.dt {
+                let path = need_cache.take().unwrap();
+                let saved = std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
+                    .map_err(|e| e.to_string())
+                    .and_then(|_| scene.save_state(&scn.name).write(&path));
+                match saved {
+                    Ok(()) => scene.log.events.push((scene.world.time, format!("settled fill cached in {}", path.display()))),
+                    Err(e) => eprintln!("warning: could not cache the settled fill: {e}"),
+                }
             }
-            particle_steps += w.particles.len() as f64;
-            w.step();
-            for p in procs.iter_mut() {
-                p.after_step(&mut w, &mut log);
-            }
-            while sent_events < log.events.len() {
-                let (t, text) = log.events[sent_events].clone();
+            particle_steps += scene.world.particles.len() as f64;
+            scene.step();
+            while sent_events < scene.log.events.len() {
+                let (t, text) = scene.log.events[sent_events].clone();
                 let _ = tx.send(Message::Event { t, text, level: "INFO" });
                 sent_events += 1;
             }
-            if w.steps % frame_every == 0 {
-                if w.time >= 0.0 {
+            if scene.world.steps % frame_every == 0 {
+                if scene.world.time >= 0.0 {
                     series.push(DischargePoint {
-                        t_s: w.time,
-                        count: log.discharged,
-                        mass_kg: log.discharged_mass,
+                        t_s: scene.world.time,
+                        count: scene.log.discharged,
+                        mass_kg: scene.log.discharged_mass,
                     });
                 }
-                if let Some(reason) = send_frame(&w, &log, &mut frames) {
+                if let Some(reason) = send_frame(&mut scene, &mut frames) {
                     stop = Some(Stop::BlowUp(reason));
                 }
             }
-            if w.particles.is_empty() && log.discharged > 0 {
+            if scene.world.particles.is_empty() && scene.log.discharged > 0 && scn.discharge == DischargeMode::Varied {
                 empty = true;
                 break;
             }
             if opts.progress && last_progress.elapsed().as_secs_f64() > 2.0 {
                 last_progress = Instant::now();
-                let el = start.elapsed().as_secs_f64();
-                let rate = w.steps as f64 / el;
-                let eta = (total_steps - w.steps) as f64 / rate;
+                let el = start_time.elapsed().as_secs_f64();
+                let done = scene.world.steps - steps0;
+                let rate = done as f64 / el;
+                let eta = (total_steps - scene.world.steps) as f64 / rate;
                 eprintln!(
                     "  t = {:8.4} s  steps {:>9}/{}  {:7.0} steps/s  {} particles  {} out  ETA {:.0} s",
-                    w.time,
-                    w.steps,
+                    scene.world.time,
+                    scene.world.steps,
                     total_steps,
                     rate,
-                    w.particles.len(),
-                    log.discharged,
+                    scene.world.particles.len(),
+                    scene.log.discharged,
                     eta
                 );
             }
         }
     });
-    let wall_time = start.elapsed().as_secs_f64();
+    let wall_time = start_time.elapsed().as_secs_f64();
     let (status, reason) = match &stop {
         None if empty => (
             "completed".to_string(),
@@ -311,18 +637,57 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
         ),
         Some(Stop::BlowUp(r)) => {
             let _ = tx.send(Message::Event {
-                t: w.time,
+                t: scene.world.time,
                 text: format!("run stopped: {r}"),
                 level: "ERROR",
             });
             ("blown_up".to_string(), Some(r.clone()))
         }
     };
-    if w.steps % frame_every != 0 && stop.is_none() {
-        let _ = send_frame(&w, &log, &mut frames);
+    if scene.world.steps % frame_every != 0 && stop.is_none() {
+        let _ = send_frame(&mut scene, &mut frames);
     }
-    Summary {
+    let mut state_saved = None;
+    if let Some(path) = &start.save_state {
+        match scene.save_state(&scn.name).write(path) {
+            Ok(()) => state_saved = Some(path.display().to_string()),
+            Err(e) => eprintln!("error: {e}"),
+        }
+    }
+    let w = &scene.world;
+    let n_at_open = if settle > 0.0
+        || matches!(
+            scn.fill.as_ref().map(|f| &f.method),
+            Some(FillMethod::Lattice { .. })
+        ) {
+        n0
+    } else {
+        w.particles.len() + scene.log.discharged
+    };
+    let flow = if scn.discharge == DischargeMode::Closed {
+        None
+    } else {
+        steady_flow_rate(&series, n_at_open, scn.discharge == DischargeMode::Constant)
+    };
+    let segments = scene
+        .pressure
+        .as_ref()
+        .map(|p| p.summary(w))
+        .unwrap_or_default();
+    let bottom: Vec<&SegmentSummary> = segments
+        .iter()
+        .filter(|s| s.wall.ends_with("hopper"))
+        .collect();
+    let bottom_mean = (!bottom.is_empty()).then(|| {
+        bottom
+            .iter()
+            .map(|s| s.mean_normal_pressure_pa)
+            .sum::<Real>()
+            / bottom.len() as Real
+    });
+    Ok(Summary {
         scenario: scn.name.clone(),
+        figure: scn.figure.clone(),
         dimension: DIM,
         integrator: scn.integrator.name().to_string(),
         dt: scn.dt,
@@ -334,8 +699,21 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
         threads: opts.threads.max(1),
         particles_initial: n0,
         particles_final: w.particles.len() - w.particles.remove.iter().filter(|&&r| r).count(),
-        discharged: log.discharged,
+        discharged: scene.log.discharged,
         discharge_series: series,
+        discharge_mode: format!("{:?}", scn.discharge).to_lowercase(),
+        mean_flow_rate_kg_s: flow.map(|f| f.0),
+        mean_flow_rate_particles_s: flow.map(|f| f.1),
+        flow_rate_window_s: flow.map(|f| [f.2, f.3]),
+        inserted: scene.log.inserted,
+        reinserted: scene.log.reinserted,
+        wall_segments: segments,
+        bottom_wall_mean_normal_pressure_pa: bottom_mean,
+        pressure_thickness_m: scn.pressure.as_ref().map(|p| p.thickness_m),
+        pressure_window_s: scn
+            .pressure
+            .as_ref()
+            .map(|p| [p.window.0, p.window.1.min(w.time)]),
         mass_model: match scn.mass_model {
             MassModel::Sphere => "sphere (m = 4/3 pi r^3 rho)".into(),
             MassModel::Disk { thickness_m } => format!("disk of thickness {thickness_m} m"),
@@ -343,7 +721,9 @@ pub fn run(scn: &Scenario, opts: &RunOptions, tx: &Sender<Message>) -> Summary {
         damping: [damping_name(&scn.pp.damping), damping_name(&scn.pw.damping)],
         status,
         stop_reason: reason,
+        started_from,
+        state_saved,
         frames,
         recording: None,
-    }
+    })
 }

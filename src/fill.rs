@@ -7,7 +7,7 @@ use crate::particles::ParticleInit;
 use crate::silo::Silo;
 
 /// A small deterministic generator (SplitMix64), so fills do not depend on a crate's version.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Rng(u64);
 
 impl Rng {
@@ -40,7 +40,7 @@ impl Rng {
 }
 
 /// One size class of a fill: diameter (m) and count.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SizeClass {
     /// Diameter (m).
     pub diameter: Real,

@@ -275,6 +275,55 @@ impl NeighbourList {
     }
 }
 
+/// The parts of a neighbour list a saved state needs to continue bitwise.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct NeighbourState {
+    /// Verlet skin (m).
+    pub skin: Real,
+    /// CSR starts.
+    pub start: Vec<u32>,
+    /// First particles.
+    pub first: Vec<u32>,
+    /// Second particles.
+    pub second: Vec<u32>,
+    /// Tangential springs (m).
+    pub spring: Vec<Vector>,
+    /// Builds so far.
+    pub builds: u64,
+}
+
+impl NeighbourList {
+    /// What a saved state keeps of this list.
+    pub fn export(&self) -> NeighbourState {
+        NeighbourState {
+            skin: self.skin,
+            start: self.start.clone(),
+            first: self.first.clone(),
+            second: self.second.clone(),
+            spring: self.spring.clone(),
+            builds: self.builds,
+        }
+    }
+
+    /// Restores a list exported by [`NeighbourList::export`] for the same particles.
+    pub fn import(&mut self, s: NeighbourState, p: &mut Particles) {
+        let pos_at_build = p.pos_at_build.clone();
+        self.skin = s.skin;
+        self.start = s.start;
+        self.first = s.first;
+        self.second = s.second;
+        self.spring = s.spring;
+        self.builds = s.builds;
+        self.slot_of_id.clear();
+        self.slot_of_id.resize(p.next_id as usize, NONE);
+        for (slot, &id) in p.id.iter().enumerate() {
+            self.slot_of_id[id as usize] = slot as u32;
+        }
+        self.finish_build(p);
+        p.pos_at_build = pos_at_build;
+    }
+}
+
 /// All pairs closer than `r_i + r_j + skin`, by brute force (for tests), as sorted slot pairs.
 pub fn brute_force_pairs(p: &Particles, skin: Real) -> Vec<(u32, u32)> {
     let mut out = Vec::new();

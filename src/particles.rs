@@ -11,7 +11,7 @@ use crate::math::{ang_zero, AngVector, Real, Vector, PI};
 pub const MAX_WALL_CONTACTS: usize = 4;
 
 /// Tangential spring of one particle-wall contact (paper eq. 17, accumulated).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallSpring {
     /// Wall index, or `u32::MAX` for an empty entry.
     pub wall: u32,
@@ -28,7 +28,7 @@ impl WallSpring {
 }
 
 /// How a 2-D disk gets its mass and moment of inertia (the paper leaves this open).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum MassModel {
     /// Sphere of the disk's radius: m = 4/3 pi r^3 rho, I = 2/5 m r^2. LAMMPS's choice for
     /// 2-D granular runs; the paper's dt = t_c/27 only fits this reading (notes/physics.md).
@@ -79,12 +79,14 @@ pub struct ParticleInit {
 }
 
 /// All live particles, struct of arrays. Slot `i` of every array is the same particle.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     /// Stable id of the particle in each slot.
     pub id: Vec<u32>,
     /// Size class index.
     pub class: Vec<u16>,
+    /// Stratum (colour layer) assigned when the discharge starts: 0 none, 1 or 2 alternating.
+    pub stratum: Vec<u8>,
     /// Radius (m).
     pub radius: Vec<Real>,
     /// Mass (kg).
@@ -142,6 +144,7 @@ impl Particles {
         let inertia = model.inertia(m, p.radius);
         self.id.push(id);
         self.class.push(p.class);
+        self.stratum.push(0);
         self.radius.push(p.radius);
         self.mass.push(m);
         self.inv_mass.push(1.0 / m);
@@ -175,6 +178,7 @@ impl Particles {
             if w != r {
                 self.id[w] = self.id[r];
                 self.class[w] = self.class[r];
+                self.stratum[w] = self.stratum[r];
                 self.radius[w] = self.radius[r];
                 self.mass[w] = self.mass[r];
                 self.inv_mass[w] = self.inv_mass[r];
@@ -198,6 +202,7 @@ impl Particles {
         let removed = n - w;
         self.id.truncate(w);
         self.class.truncate(w);
+        self.stratum.truncate(w);
         self.radius.truncate(w);
         self.mass.truncate(w);
         self.inv_mass.truncate(w);

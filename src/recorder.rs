@@ -45,8 +45,18 @@ pub fn class_colour(class: u16) -> [u8; 4] {
     }
 }
 
-fn blueprint() -> Blueprint {
-    Blueprint::new(Horizontal::new([
+/// Colour of a stratum (the paper's two alternating shades).
+pub fn stratum_colour(stratum: u8) -> [u8; 4] {
+    match stratum {
+        1 => [120, 70, 30, 255],
+        _ => [235, 215, 160, 255],
+    }
+}
+
+/// The default layout: the silo beside the run's plots and, when measured, one wall-pressure
+/// plot per wall (a series per segment).
+fn blueprint(scene: &SceneInfo) -> Blueprint {
+    let mut cols = vec![
         Spatial2DView::new("silo").with_origin("silo").into(),
         Vertical::new([
             TimeSeriesView::new("discharged")
@@ -63,7 +73,18 @@ fn blueprint() -> Blueprint {
                 .into(),
         ])
         .into(),
-    ]))
+    ];
+    if !scene.pressure_walls.is_empty() {
+        cols.push(
+            Vertical::new(scene.pressure_walls.iter().map(|w| {
+                TimeSeriesView::new(format!("{w}: normal pressure (Pa) per segment"))
+                    .with_origin(format!("pressure/{w}/normal"))
+                    .into()
+            }))
+            .into(),
+        );
+    }
+    Blueprint::new(Horizontal::new(cols))
 }
 
 /// Sets the `sim_time` timeline; negative times (the settling before the gate opens) are kept,
@@ -114,6 +135,13 @@ impl Logger {
         );
         self.rec
             .log_static("description", &rerun::TextDocument::from_markdown(text))?;
+        blueprint(&s).send(
+            &self.rec,
+            rerun::blueprint::BlueprintActivation {
+                make_active: true,
+                make_default: true,
+            },
+        )?;
         self.scene = Some(s);
         Ok(())
     }
@@ -137,7 +165,18 @@ impl Logger {
                 self.gate_drawn = active;
             }
         }
-        let colours: Vec<[u8; 4]> = f.class.iter().map(|&c| class_colour(c)).collect();
+        let colours: Vec<[u8; 4]> = f
+            .class
+            .iter()
+            .zip(&f.stratum)
+            .map(|(&c, &s)| {
+                if s == 0 {
+                    class_colour(c)
+                } else {
+                    stratum_colour(s)
+                }
+            })
+            .collect();
         self.rec.log(
             "silo/particles",
             &rerun::Points2D::new(f.pos.iter().map(|&p| flip(p)))
@@ -160,10 +199,31 @@ impl Logger {
         )?;
         Ok(())
     }
+
+    fn pressure(
+        &mut self,
+        t: f64,
+        walls: Vec<crate::pressure::WallPressureFrame>,
+    ) -> rerun::RecordingStreamResult<()> {
+        set_sim_time(&self.rec, t);
+        for w in walls {
+            for (i, (n, s)) in w.normal_pa.iter().zip(&w.shear_pa).enumerate() {
+                self.rec.log(
+                    format!("pressure/{}/normal/seg{i:02}", w.wall),
+                    &rerun::Scalars::single(*n as f64),
+                )?;
+                self.rec.log(
+                    format!("pressure/{}/shear/seg{i:02}", w.wall),
+                    &rerun::Scalars::single(*s as f64),
+                )?;
+            }
+        }
+        Ok(())
+    }
 }
 
 fn open(target: &Target) -> Result<rerun::RecordingStream, String> {
-    let builder = rerun::RecordingStreamBuilder::new("siloflow").with_blueprint(blueprint());
+    let builder = rerun::RecordingStreamBuilder::new("siloflow");
     let file_sink = |p: &PathBuf| {
         rerun::sink::FileSink::new(p).map_err(|e| format!("cannot write {}: {e}", p.display()))
     };
@@ -223,6 +283,7 @@ pub fn spawn(
                         report.frames += 1;
                         lg.frame(f)
                     }
+                    Message::Pressure { t, walls } => lg.pressure(t, walls),
                     Message::Event { t, text, level } => {
                         set_sim_time(&lg.rec, t);
                         lg.rec

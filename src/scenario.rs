@@ -65,6 +65,31 @@ struct File {
     gravity_m_s2: Option<Vec<Real>>,
     output: Option<OutputSec>,
     neighbour: Option<NeighbourSec>,
+    discharge: Option<DischargeSec>,
+    strata: Option<StrataSec>,
+    pressure: Option<PressureSec>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct DischargeSec {
+    mode: String,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct StrataSec {
+    layer_height_m: Option<Real>,
+    fill_period_s: Option<Real>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct PressureSec {
+    segments: Option<i64>,
+    thickness_m: Option<Real>,
+    average_from_s: Option<Real>,
+    average_to_s: Option<Real>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -110,8 +135,12 @@ struct ClassSec {
 #[serde(deny_unknown_fields)]
 struct FillSec {
     method: String,
-    settle_s: Real,
+    settle_s: Option<Real>,
     settle_damping: Option<DampingSec>,
+    rate_ml_s: Option<Real>,
+    inlet_width_m: Option<Real>,
+    inlet_speed_m_s: Option<Real>,
+    state_file: Option<String>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -175,17 +204,52 @@ pub const TABLE1_PP: (Real, Real, Real) = (2.8322e4, 2.5740e4, 0.33);
 /// Table 1's particle-wall column.
 pub const TABLE1_PW: (Real, Real, Real) = (5.6645e4, 4.5314e4, 0.35);
 
+/// How the silo gets its particles.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FillMethod {
+    /// A hexagonal lattice that settles with the gate closed before t = 0.
+    Lattice {
+        /// Settling time before t = 0 (s).
+        settle_s: Real,
+        /// Damping used while settling, if different from the production one.
+        settle_damping: Option<Damping>,
+    },
+    /// Particles enter at the top at a volume rate from t = 0 (gate closed).
+    Inflow {
+        /// Volume rate (ml/s).
+        rate_ml_s: Real,
+        /// Width of the inlet, centred over the silo (m).
+        inlet_width_m: Real,
+        /// Downward speed of entering particles (m/s).
+        inlet_speed_m_s: Real,
+    },
+    /// Start from a saved state (`siloflow run --save-state`).
+    State {
+        /// The state file.
+        path: std::path::PathBuf,
+    },
+}
+
 /// How the initial particles are made.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fill {
     /// Size classes (diameter m, count).
     pub classes: Vec<SizeClass>,
-    /// Settling time with the gate closed before t = 0 (s).
-    pub settle_s: Real,
-    /// Damping used while settling, if different from the production one.
-    pub settle_damping: Option<Damping>,
+    /// How they are placed.
+    pub method: FillMethod,
     /// Seed of the size shuffle.
     pub seed: u64,
+}
+
+/// Wall pressure measurement (eq. 18 binned on segments, Fig. 2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PressureConfig {
+    /// Segments per wall.
+    pub segments: usize,
+    /// Slice thickness turning N/m into Pa (m).
+    pub thickness_m: Real,
+    /// Summary averaging window (s).
+    pub window: (Real, Real),
 }
 
 /// A validated scenario, in SI units.
@@ -227,6 +291,14 @@ pub struct Scenario {
     pub frame_rate: Real,
     /// Verlet skin (m).
     pub skin: Real,
+    /// What happens at the outlet.
+    pub discharge: crate::inflow::DischargeMode,
+    /// Strata layer height at the discharge start (m), if coloured.
+    pub strata_layer_m: Option<Real>,
+    /// Alternate the strata of inflowing particles every this many seconds, if set.
+    pub strata_fill_period_s: Option<Real>,
+    /// Wall pressure measurement, if any.
+    pub pressure: Option<PressureConfig>,
 }
 
 fn line_of(src: &str, path: &[&str]) -> Option<usize> {
@@ -537,33 +609,111 @@ impl Scenario {
                         None
                     }
                     Some(f) => {
-                        if f.method != "lattice" {
-                            return Err(cx.err(
-                                "particles.fill.method",
-                                format!("\"{}\": the only method so far is \"lattice\"", f.method),
-                            ));
-                        }
                         let Some(s) = &silo else {
-                            return Err(
-                                cx.err("particles.fill", "a lattice fill needs a `[silo]` to fill")
-                            );
-                        };
-                        let settle_s = cx.non_negative("particles.fill.settle_s", f.settle_s)?;
-                        let settle_damping = match f.settle_damping {
-                            None => None,
-                            Some(d) => Some(cx.damping("particles.fill.settle_damping", Some(d))?),
+                            return Err(cx.err("particles.fill", "a fill needs a `[silo]` to fill"));
                         };
                         let seed = p.seed.unwrap_or(1);
-                        if let Err(m) = lattice_fill(s, &classes, seed) {
-                            return Err(cx.err(
-                                "particles.classes",
-                                format!("{m}: fewer particles, or a taller silo"),
-                            ));
-                        }
+                        let only =
+                            |keys: &[(&str, bool)], method: &str| -> Result<(), ScenarioError> {
+                                for (k, present) in keys {
+                                    if *present {
+                                        return Err(cx.err(
+                                            &format!("particles.fill.{k}"),
+                                            format!("is not used by method = \"{method}\""),
+                                        ));
+                                    }
+                                }
+                                Ok(())
+                            };
+                        let method = match f.method.as_str() {
+                            "lattice" => {
+                                only(
+                                    &[
+                                        ("rate_ml_s", f.rate_ml_s.is_some()),
+                                        ("inlet_width_m", f.inlet_width_m.is_some()),
+                                        ("inlet_speed_m_s", f.inlet_speed_m_s.is_some()),
+                                        ("state_file", f.state_file.is_some()),
+                                    ],
+                                    "lattice",
+                                )?;
+                                let settle_s = cx.non_negative(
+                                    "particles.fill.settle_s",
+                                    f.settle_s.ok_or_else(|| cx.err("particles.fill", "method = \"lattice\" needs `settle_s` (s): how long the lattice settles before the gate opens"))?,
+                                )?;
+                                let settle_damping = match f.settle_damping {
+                                    None => None,
+                                    Some(d) => {
+                                        Some(cx.damping("particles.fill.settle_damping", Some(d))?)
+                                    }
+                                };
+                                if let Err(m) = lattice_fill(s, &classes, seed) {
+                                    return Err(cx.err(
+                                        "particles.classes",
+                                        format!("{m}: fewer particles, or a taller silo"),
+                                    ));
+                                }
+                                FillMethod::Lattice {
+                                    settle_s,
+                                    settle_damping,
+                                }
+                            }
+                            "inflow" => {
+                                only(
+                                    &[
+                                        ("settle_s", f.settle_s.is_some()),
+                                        ("settle_damping", f.settle_damping.is_some()),
+                                        ("state_file", f.state_file.is_some()),
+                                    ],
+                                    "inflow",
+                                )?;
+                                let rate = cx.positive(
+                                    "particles.fill.rate_ml_s",
+                                    f.rate_ml_s.ok_or_else(|| {
+                                        cx.err(
+                                            "particles.fill",
+                                            "method = \"inflow\" needs `rate_ml_s` (ml/s)",
+                                        )
+                                    })?,
+                                )?;
+                                let inlet = match f.inlet_width_m {
+                                    Some(w) => cx.positive("particles.fill.inlet_width_m", w)?,
+                                    None => s.width,
+                                };
+                                let dmax = classes.iter().map(|c| c.diameter).fold(0.0, Real::max);
+                                if inlet > s.width || inlet < 2.0 * dmax {
+                                    return Err(cx.err("particles.fill.inlet_width_m", format!("must be between two particle diameters ({:.4} m) and the silo width ({} m)", 2.0 * dmax, s.width)));
+                                }
+                                let speed = cx.non_negative(
+                                    "particles.fill.inlet_speed_m_s",
+                                    f.inlet_speed_m_s.unwrap_or(0.0),
+                                )?;
+                                FillMethod::Inflow {
+                                    rate_ml_s: rate,
+                                    inlet_width_m: inlet,
+                                    inlet_speed_m_s: speed,
+                                }
+                            }
+                            "state" => {
+                                only(
+                                    &[
+                                        ("rate_ml_s", f.rate_ml_s.is_some()),
+                                        ("settle_s", f.settle_s.is_some()),
+                                    ],
+                                    "state",
+                                )?;
+                                let path = f.state_file.ok_or_else(|| cx.err("particles.fill", "method = \"state\" needs `state_file` (a file written by `siloflow run --save-state`)"))?;
+                                FillMethod::State { path: path.into() }
+                            }
+                            o => {
+                                return Err(cx.err(
+                                    "particles.fill.method",
+                                    format!("\"{o}\": use \"lattice\", \"inflow\" or \"state\""),
+                                ))
+                            }
+                        };
                         Some(Fill {
                             classes,
-                            settle_s,
-                            settle_damping,
+                            method,
                             seed,
                         })
                     }
@@ -631,6 +781,83 @@ impl Scenario {
             Some(s) => cx.positive("neighbour.skin_m", s)?,
             None => 0.3 * dmin,
         };
+        use crate::inflow::DischargeMode;
+        let inflow_fill = matches!(
+            fill.as_ref().map(|f| &f.method),
+            Some(FillMethod::Inflow { .. })
+        );
+        let discharge = match file.discharge.as_ref().map(|d| d.mode.as_str()) {
+            None if inflow_fill => DischargeMode::Closed,
+            None => DischargeMode::Varied,
+            Some("varied") => DischargeMode::Varied,
+            Some("constant") => DischargeMode::Constant,
+            Some("closed") => DischargeMode::Closed,
+            Some(o) => {
+                return Err(cx.err(
+                    "discharge.mode",
+                    format!("\"{o}\": use \"varied\", \"constant\" or \"closed\""),
+                ))
+            }
+        };
+        if file.discharge.is_some() && silo.is_none() {
+            return Err(cx.err("discharge", "a discharge needs a `[silo]`"));
+        }
+        let (strata_layer_m, strata_fill_period_s) = match &file.strata {
+            None => (None, None),
+            Some(st) => (
+                st.layer_height_m
+                    .map(|h| cx.positive("strata.layer_height_m", h))
+                    .transpose()?,
+                st.fill_period_s
+                    .map(|h| cx.positive("strata.fill_period_s", h))
+                    .transpose()?,
+            ),
+        };
+        let pressure = match &file.pressure {
+            None => None,
+            Some(pr) => {
+                let segments = pr.segments.unwrap_or(10);
+                if !(1..=1000).contains(&segments) {
+                    return Err(cx.err(
+                        "pressure.segments",
+                        format!("must be between 1 and 1000, got {segments}"),
+                    ));
+                }
+                let mean_d = fill
+                    .as_ref()
+                    .map(|f| {
+                        let n: usize = f.classes.iter().map(|c| c.count).sum();
+                        f.classes
+                            .iter()
+                            .map(|c| c.diameter * c.count as Real)
+                            .sum::<Real>()
+                            / n.max(1) as Real
+                    })
+                    .filter(|d| *d > 0.0)
+                    .unwrap_or(0.006);
+                let thickness_m = match pr.thickness_m {
+                    Some(t) => cx.positive("pressure.thickness_m", t)?,
+                    None => match mass_model {
+                        MassModel::Disk { thickness_m } => thickness_m,
+                        MassModel::Sphere => mean_d,
+                    },
+                };
+                let from =
+                    cx.non_negative("pressure.average_from_s", pr.average_from_s.unwrap_or(0.0))?;
+                let to = pr.average_to_s.unwrap_or(Real::MAX);
+                if to <= from {
+                    return Err(cx.err(
+                        "pressure.average_to_s",
+                        format!("must be later than average_from_s ({from} s)"),
+                    ));
+                }
+                Some(PressureConfig {
+                    segments: segments as usize,
+                    thickness_m,
+                    window: (from, to),
+                })
+            }
+        };
         if fill.is_none() && bodies.is_empty() {
             return Err(cx.err("bodies", "the scenario has no particles: add `[[bodies]]` or `[particles]` with classes and a fill"));
         }
@@ -653,6 +880,10 @@ impl Scenario {
             gravity,
             frame_rate,
             skin,
+            discharge,
+            strata_layer_m,
+            strata_fill_period_s,
+            pressure,
         })
     }
 
@@ -673,7 +904,16 @@ impl Scenario {
     /// Initial particles: the lattice fill (if any), then the explicit bodies.
     pub fn initial_particles(&self) -> Particles {
         let mut p = Particles::default();
-        if let (Some(fill), Some(silo)) = (&self.fill, &self.silo) {
+        if let (
+            Some(
+                fill @ Fill {
+                    method: FillMethod::Lattice { .. },
+                    ..
+                },
+            ),
+            Some(silo),
+        ) = (&self.fill, &self.silo)
+        {
             for init in lattice_fill(silo, &fill.classes, fill.seed).expect("validated") {
                 p.push(&init, self.density, self.mass_model);
             }

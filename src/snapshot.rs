@@ -24,6 +24,12 @@ pub struct SceneInfo {
     pub walls: Vec<WallGeom>,
     /// Diameter of each size class (m), for colours and the legend.
     pub class_diameters: Vec<f32>,
+    /// Walls whose pressure is measured (one plot each).
+    pub pressure_walls: Vec<String>,
+    /// Segments per measured wall.
+    pub pressure_segments: usize,
+    /// Whether particles are coloured by stratum once assigned.
+    pub strata: bool,
 }
 
 /// One output frame of the simulation.
@@ -41,6 +47,8 @@ pub struct Frame {
     pub radius: Vec<f32>,
     /// Size class of each particle.
     pub class: Vec<u16>,
+    /// Stratum of each particle (0 none yet, 1 or 2).
+    pub stratum: Vec<u8>,
     /// Kinetic energy, translational plus rotational (J).
     pub kinetic_energy: f64,
     /// Particles in the domain.
@@ -60,6 +68,13 @@ pub enum Message {
     Scene(SceneInfo),
     /// An output frame.
     Frame(Frame),
+    /// Wall pressures averaged since the previous frame.
+    Pressure {
+        /// Time (s).
+        t: f64,
+        /// Per measured wall.
+        walls: Vec<crate::pressure::WallPressureFrame>,
+    },
     /// A text event at simulated time `t` (s).
     Event {
         /// Time (s).

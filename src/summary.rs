@@ -18,6 +18,8 @@ pub struct DischargePoint {
 pub struct Summary {
     /// Scenario name.
     pub scenario: String,
+    /// Figure of the paper it reproduces.
+    pub figure: Option<String>,
     /// Spatial dimension.
     pub dimension: usize,
     /// Integrator name.
@@ -44,6 +46,26 @@ pub struct Summary {
     pub discharged: usize,
     /// Discharge curve (time, count, mass), at the output frame rate.
     pub discharge_series: Vec<DischargePoint>,
+    /// "varied", "constant" or "closed".
+    pub discharge_mode: String,
+    /// Mean discharge rate over the steady part (kg/s), see `driver::steady_flow_rate`.
+    pub mean_flow_rate_kg_s: Option<f64>,
+    /// The same in particles per second.
+    pub mean_flow_rate_particles_s: Option<f64>,
+    /// Time window of that fit (s).
+    pub flow_rate_window_s: Option<[f64; 2]>,
+    /// Particles inserted by an inflow.
+    pub inserted: usize,
+    /// Particles that re-entered at the top (constant mass flow).
+    pub reinserted: usize,
+    /// Per wall segment: mean normal and shear pressure over the window.
+    pub wall_segments: Vec<crate::pressure::SegmentSummary>,
+    /// Mean normal pressure along the bottom (hopper) walls, C to D of Fig. 2 (Pa).
+    pub bottom_wall_mean_normal_pressure_pa: Option<f64>,
+    /// Thickness turning N/m into Pa (m).
+    pub pressure_thickness_m: Option<f64>,
+    /// Averaging window of the pressures (s).
+    pub pressure_window_s: Option<[f64; 2]>,
     /// Mass model of the 2-D particles.
     pub mass_model: String,
     /// Damping readings (particle-particle, particle-wall).
@@ -52,6 +74,10 @@ pub struct Summary {
     pub status: String,
     /// Why the run stopped early, if it did.
     pub stop_reason: Option<String>,
+    /// What the run started from: the scenario, a cached settled fill or a saved state.
+    pub started_from: String,
+    /// Where the final state was saved, if asked.
+    pub state_saved: Option<String>,
     /// Output frames written.
     pub frames: u64,
     /// The recording, if one was written.

@@ -29,6 +29,10 @@ pub struct WallForce {
     pub s: Real,
     /// Force the particle exerts on the wall (N), the negative of the force on the particle.
     pub force: Vector,
+    /// Its component into the wall (N), eq. 13 (positive when pushing).
+    pub normal: Real,
+    /// Its component along the wall, from a towards b (N), eq. 14.
+    pub shear: Real,
 }
 
 impl WallForce {
@@ -36,7 +40,36 @@ impl WallForce {
         wall: u32::MAX,
         s: 0.0,
         force: Vector::new(0.0, 0.0),
+        normal: 0.0,
+        shear: 0.0,
     };
+}
+
+/// A world's saved state.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct WorldState {
+    /// Particles, with their wall springs.
+    pub particles: Particles,
+    /// Which walls are active.
+    pub walls_active: Vec<bool>,
+    /// Neighbour list with the pair springs.
+    pub nl: crate::grid::NeighbourState,
+    /// Current particle-particle law (the settling one while settling).
+    pub pp: ContactLaw,
+    /// Current particle-wall law.
+    pub pw: ContactLaw,
+    /// Time step (s).
+    pub dt: Real,
+    /// Time (s).
+    pub time: Real,
+    /// Steps taken.
+    pub steps: u64,
+    /// Rebuild due.
+    pub needs_rebuild: bool,
+    /// Forces of the current state are known.
+    pub forces_valid: bool,
+    /// Two-step scheme started.
+    pub two_step_started: bool,
 }
 
 /// The simulated system.
@@ -116,10 +149,9 @@ impl World {
         self.needs_rebuild = true;
     }
 
-    /// Adds particles (new ids) and schedules a rebuild.
+    /// Schedules a rebuild after particles were added (new particles start with zero force).
     pub fn mark_changed(&mut self) {
         self.needs_rebuild = true;
-        self.forces_valid = false;
     }
 
     /// Compacts removed particles away and rebuilds the neighbour list. Returns how many
@@ -161,6 +193,7 @@ impl World {
     /// Verlet first half over all particles, flagging a rebuild when one moved too far.
     fn kick_drift(&mut self) {
         let n = self.particles.len();
+        self.chunk_flags.resize(chunk_count(n).max(1), false);
         let dt = self.dt;
         let g = self.gravity;
         let half_skin2 = (0.5 * self.nl.skin).powi(2);
@@ -279,6 +312,7 @@ impl World {
     /// Gathers forces per particle, adds walls and gravity, and updates the state.
     fn particle_loop(&mut self, update: bool) {
         let n = self.particles.len();
+        self.chunk_flags.resize(chunk_count(n).max(1), false);
         let dt = self.dt;
         let g = self.gravity;
         let law = self.pw;
@@ -423,6 +457,54 @@ impl World {
         worst
     }
 
+    /// Everything needed to continue this world bitwise (see [`crate::state`]).
+    pub fn export(&self) -> WorldState {
+        WorldState {
+            particles: self.particles.clone(),
+            walls_active: self.walls.list.iter().map(|w| w.active).collect(),
+            nl: self.nl.export(),
+            pp: self.pp,
+            pw: self.pw,
+            dt: self.dt,
+            time: self.time,
+            steps: self.steps,
+            needs_rebuild: self.needs_rebuild,
+            forces_valid: self.forces_valid,
+            two_step_started: self.two_step_started,
+        }
+    }
+
+    /// Restores a state from [`World::export`] into a world built from the same scenario.
+    pub fn import(&mut self, s: WorldState) -> Result<(), String> {
+        if s.walls_active.len() != self.walls.len() {
+            return Err(format!(
+                "the saved state has {} walls, the scenario {}: it was saved from another scene",
+                s.walls_active.len(),
+                self.walls.len()
+            ));
+        }
+        for (w, a) in self.walls.list.iter_mut().zip(&s.walls_active) {
+            w.active = *a;
+        }
+        self.particles = s.particles;
+        self.nl.import(s.nl, &mut self.particles);
+        self.pp = s.pp;
+        self.pw = s.pw;
+        self.dt = s.dt;
+        self.time = s.time;
+        self.steps = s.steps;
+        self.needs_rebuild = s.needs_rebuild;
+        self.forces_valid = s.forces_valid;
+        self.two_step_started = s.two_step_started;
+        let n = self.particles.len();
+        self.chunk_flags.resize(chunk_count(n).max(1), false);
+        if self.record_wall_forces {
+            self.wall_forces
+                .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
+        }
+        Ok(())
+    }
+
     /// Number of pairs currently touching.
     pub fn contact_count(&self) -> usize {
         self.nl
@@ -521,6 +603,8 @@ fn wall_contacts(
             wall: w as u32,
             s: h.s,
             force: -cf.force,
+            normal: cf.force.dot(&h.n),
+            shear: -cf.force.dot(&wall.t),
         };
         no += 1;
     }

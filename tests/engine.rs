@@ -31,19 +31,12 @@ damping = { restitution = 0.5 }
 
 fn settled_world(steps: usize, parallel: bool) -> World {
     let scn = Scenario::from_str(SCENE, "engine").unwrap();
-    let (mut w, mut procs) = driver::setup(&scn);
-    w.parallel = parallel;
-    let mut log = driver::RunLog::default();
+    let mut scene = driver::setup(&scn);
+    scene.world.parallel = parallel;
     for _ in 0..steps {
-        for p in procs.iter_mut() {
-            p.before_step(&mut w, &mut log);
-        }
-        w.step();
-        for p in procs.iter_mut() {
-            p.after_step(&mut w, &mut log);
-        }
+        scene.step();
     }
-    w
+    scene.world
 }
 
 #[test]
@@ -122,15 +115,10 @@ fn settled_pile_is_static_and_supported() {
         "engine",
     )
     .unwrap();
-    let (mut w, mut procs) = driver::setup(&scn);
-    procs.retain(|_| false); // keep the gate closed and the settling damping on
+    let mut w = driver::setup(&scn).world; // no processes: the gate stays closed, settling damping on
     w.record_wall_forces = true;
     let steps = (0.6 / w.dt) as usize;
-    let mut log = driver::RunLog::default();
     for _ in 0..steps {
-        for p in procs.iter_mut() {
-            p.before_step(&mut w, &mut log);
-        }
         w.step();
     }
     let weight: f64 = w.particles.mass.iter().sum::<f64>() * 9.81;

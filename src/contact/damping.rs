@@ -10,7 +10,7 @@
 use crate::math::{Real, PI};
 
 /// Normal damping of a contact type.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Damping {
     /// Absolute damping coefficient eta (N s/m).
     Eta(Real),

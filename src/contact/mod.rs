@@ -16,7 +16,7 @@ pub use damping::Damping;
 use crate::math::{Real, Vector};
 
 /// Parameters of one contact type (Table 1: particle-particle or particle-wall column).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw {
     /// Normal spring stiffness k_n (N/m), eq. 6 / eq. 13.
     pub kn: Real,

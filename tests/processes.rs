@@ -1,0 +1,263 @@
+//! The paper's processes: filling at a volume rate, varied and constant mass-flow discharge,
+//! strata, wall pressure on segments, and saved states that resume bitwise.
+
+use siloflow::driver::{self, SavedState, Scene};
+use siloflow::math::{Real, Vector};
+use siloflow::scenario::Scenario;
+
+const SILO: &str = r#"
+[time]
+dt_s = 5.2711e-6
+duration_s = 0.3
+[silo]
+width_m = 0.2
+height_m = 0.5
+hopper_angle_deg = 45
+outlet_width_m = 0.04
+[particles]
+density_kg_m3 = 1033
+seed = 3
+classes = [{ diameter_m = 0.006, count = 200 }, { diameter_m = 0.0075, count = 200 }]
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+"#;
+
+fn scene(extra: &str) -> (Scenario, Scene) {
+    let scn = Scenario::from_str(&format!("{SILO}\n{extra}"), "t").unwrap();
+    let s = driver::setup(&scn);
+    (scn, s)
+}
+
+fn min_gap_ratio(sc: &Scene) -> Real {
+    // smallest centre distance / (r_i + r_j) over all pairs
+    let p = &sc.world.particles;
+    let mut worst = Real::INFINITY;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            worst = worst.min((p.pos[i] - p.pos[j]).norm() / (p.radius[i] + p.radius[j]));
+        }
+    }
+    worst
+}
+
+#[test]
+fn inflow_rate_matches_the_requested_volume_rate_and_never_overlaps() {
+    // 60 ml/s of the mix: 60e-6 / mean sphere volume -> particles per second.
+    let (_, mut sc) = scene("[particles.fill]\nmethod = \"inflow\"\nrate_ml_s = 60\n");
+    let mut checked = 0;
+    let steps = (0.25 / sc.world.dt) as usize;
+    for _ in 0..steps {
+        let before = sc.world.particles.len();
+        sc.step();
+        if sc.world.particles.len() > before && checked < 40 {
+            // Right after an insertion, nothing overlaps the new particle.
+            let p = &sc.world.particles;
+            let k = p.len() - 1;
+            for j in 0..k {
+                let d = (p.pos[k] - p.pos[j]).norm();
+                assert!(
+                    d >= p.radius[k] + p.radius[j] - 1e-12,
+                    "inserted particle overlaps {j}"
+                );
+            }
+            checked += 1;
+        }
+    }
+    let vol = sc.log.inserted_volume;
+    let t = sc.world.time;
+    let rate_ml_s = vol / t * 1e6;
+    assert!(sc.log.inserted > 50, "{}", sc.log.inserted);
+    assert!(
+        (rate_ml_s - 60.0).abs() / 60.0 < 0.03,
+        "inserted {rate_ml_s} ml/s"
+    );
+    // Mixed sizes, and the gate is closed: nothing leaves.
+    let small = sc.world.particles.class.iter().filter(|&&c| c == 0).count();
+    assert!(small > 10 && small < sc.log.inserted - 10);
+    assert_eq!(sc.log.discharged, 0);
+    assert!(min_gap_ratio(&sc) > 0.5);
+}
+
+#[test]
+fn varied_discharge_counts_what_it_removes_and_constant_mass_flow_keeps_the_count() {
+    let fill = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.15\nsettle_damping = { restitution = 0.1 }\n";
+    for (mode, constant) in [("varied", false), ("constant", true)] {
+        let (_, mut sc) = scene(&format!("{fill}[discharge]\nmode = \"{mode}\"\n"));
+        let n0 = sc.world.particles.len();
+        let steps = (0.45 / sc.world.dt) as usize;
+        let mut max_queue = 0usize;
+        for _ in 0..steps {
+            sc.step();
+            let live = sc.world.particles.remove.iter().filter(|r| !**r).count();
+            if constant {
+                // In flight between removal and re-entry: discharged - reinserted.
+                let pending = sc.log.discharged - sc.log.reinserted;
+                max_queue = max_queue.max(pending);
+                assert_eq!(
+                    live + pending,
+                    n0,
+                    "constant mass flow keeps every particle"
+                );
+            } else {
+                assert_eq!(
+                    live + sc.log.discharged,
+                    n0,
+                    "varied: in silo + discharged = initial"
+                );
+            }
+        }
+        assert!(
+            sc.log.discharged > 20,
+            "{mode}: {} discharged",
+            sc.log.discharged
+        );
+        if constant {
+            assert!(
+                sc.log.reinserted > 10 && max_queue < 50,
+                "{} {max_queue}",
+                sc.log.reinserted
+            );
+        } else {
+            assert_eq!(sc.log.reinserted, 0);
+        }
+    }
+}
+
+#[test]
+fn strata_follow_height_at_the_discharge_start() {
+    let (_, mut sc) = scene("[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.02\n[strata]\nlayer_height_m = 0.03\n");
+    while sc.world.time < 0.0 {
+        sc.step();
+    }
+    sc.step();
+    let p = &sc.world.particles;
+    for i in 0..p.len() {
+        let layer = (p.pos[i].y / 0.03).floor() as i64;
+        // Positions moved by at most one step since colouring: skip particles at a boundary.
+        let frac = p.pos[i].y / 0.03 - layer as Real;
+        if frac > 0.01 && frac < 0.99 {
+            assert_eq!(
+                p.stratum[i] as i64,
+                1 + layer.rem_euclid(2),
+                "particle {i} at y {}",
+                p.pos[i].y
+            );
+        }
+    }
+}
+
+#[test]
+fn segment_forces_add_up_to_the_wall_force_and_carry_the_weight() {
+    let (_, mut sc) = scene("[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.5\nsettle_damping = { restitution = 0.1 }\n[discharge]\nmode = \"closed\"\n[pressure]\nsegments = 10\nthickness_m = 0.01\n");
+    sc.procs.clear(); // keep the settling damping: a static pile
+    let steps = (0.5 / sc.world.dt) as usize;
+    for _ in 0..steps {
+        sc.step();
+    }
+    // A frame of exactly one step, to compare with that step's contact forces.
+    let _ = sc.pressure.as_mut().unwrap().take_frame(&sc.world);
+    sc.step();
+    let w = &sc.world;
+    let pr = sc.pressure.as_mut().unwrap();
+    let frame = pr.take_frame(w);
+    let mut total_y = 0.0;
+    let mut walls_loaded = 0;
+    for (k, wf) in frame.iter().enumerate() {
+        let wall = &w.walls.list[pr.walls[k]];
+        let seg_len = wall.len / 10.0;
+        let n = Vector::new(-wall.t.y, wall.t.x);
+        let normal: Real = wf
+            .normal_pa
+            .iter()
+            .map(|&p| p as Real * 0.01 * seg_len)
+            .sum();
+        let shear: Real = wf
+            .shear_pa
+            .iter()
+            .map(|&p| p as Real * 0.01 * seg_len)
+            .sum();
+        let mut direct = Vector::zeros();
+        for rec in &w.wall_forces {
+            for r in rec.iter().filter(|r| r.wall as usize == pr.walls[k]) {
+                direct += r.force;
+            }
+        }
+        let tol = 1e-5 * direct.norm().max(1e-3);
+        // All particles touch a silo wall from the same side: |sum F . n| = sum of normals.
+        assert!(
+            (direct.dot(&n).abs() - normal).abs() < tol,
+            "{}: normal {normal} vs {}",
+            wall.name,
+            direct.dot(&n)
+        );
+        assert!(
+            (direct.dot(&wall.t) - shear).abs() < tol,
+            "{}: shear {shear} vs {}",
+            wall.name,
+            direct.dot(&wall.t)
+        );
+        if normal > 0.0 {
+            walls_loaded += 1;
+        }
+        total_y += direct.y;
+    }
+    assert!(walls_loaded >= 2);
+    // The gate is not measured; add its force for the weight balance.
+    let gate = w.walls.find("gate").unwrap();
+    for rec in &w.wall_forces {
+        for r in rec.iter().filter(|r| r.wall as usize == gate) {
+            total_y += r.force.y;
+        }
+    }
+    let weight: Real = w.particles.mass.iter().sum::<Real>() * 9.81;
+    assert!(
+        (-total_y - weight).abs() / weight < 0.02,
+        "walls carry {} N of {weight} N",
+        -total_y
+    );
+}
+
+#[test]
+fn resumed_run_continues_bitwise() {
+    let extra = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.05\nsettle_damping = { restitution = 0.1 }\n[strata]\nlayer_height_m = 0.04\n[discharge]\nmode = \"constant\"\n[pressure]\n";
+    let (scn, mut a) = scene(extra);
+    let n1 = (0.15 / a.world.dt) as usize; // 0.1 s past the gate opening
+    let n2 = 6000;
+    for _ in 0..n1 {
+        a.step();
+    }
+    let dir = std::env::temp_dir().join(format!("siloflow-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("mid.state.json");
+    a.save_state("t").write(&path).unwrap();
+    for _ in 0..n2 {
+        a.step();
+    }
+    let mut b = driver::setup(&scn);
+    b.load_state(SavedState::read(&path).unwrap()).unwrap();
+    for _ in 0..n2 {
+        b.step();
+    }
+    assert!(a.log.discharged > 0 && a.world.contact_count() > 50);
+    assert_eq!(a.world.steps, b.world.steps);
+    assert_eq!(a.world.particles.id, b.world.particles.id);
+    for i in 0..a.world.particles.len() {
+        assert_eq!(
+            a.world.particles.pos[i], b.world.particles.pos[i],
+            "slot {i}"
+        );
+        assert_eq!(a.world.particles.vel[i], b.world.particles.vel[i]);
+        assert_eq!(a.world.particles.omega[i], b.world.particles.omega[i]);
+        assert_eq!(a.world.particles.stratum[i], b.world.particles.stratum[i]);
+    }
+    assert_eq!(a.log.discharged, b.log.discharged);
+    let (pa, pb) = (
+        a.pressure.unwrap().summary(&a.world),
+        b.pressure.unwrap().summary(&b.world),
+    );
+    for (x, y) in pa.iter().zip(&pb) {
+        assert_eq!(x.mean_normal_pressure_pa, y.mean_normal_pressure_pa);
+    }
+}
