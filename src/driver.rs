@@ -6,6 +6,7 @@
 //! (Ctrl-C) or the guard trips, and sends a [`Message::Frame`] at the output frame rate to the
 //! recorder through the given sender. It returns the [`Summary`].
 
+use crate::arch::{ArchChange, ArchDetector, Outlet};
 use crate::contact::{ContactLaw, Damping};
 use crate::inflow::{Band, DischargeMode, Inflow, Outflow};
 use crate::math::Vector;
@@ -139,6 +140,12 @@ pub struct Scene {
     pub pressure: Option<WallPressure>,
     /// Counters of the processes.
     pub log: RunLog,
+    /// Arch detector over the outlet.
+    pub arch: Option<ArchDetector>,
+    /// Record the force network.
+    pub force_network: bool,
+    /// Overlap marking threshold (fraction of the smaller radius).
+    pub overlap_mark_ratio: Option<Real>,
 }
 
 /// Builds the scene of a scenario: the world (adjusted for settling), the processes it needs
@@ -223,11 +230,34 @@ pub fn setup(scn: &Scenario) -> Scene {
             .collect();
         WallPressure::new(&w, walls, pc.segments, pc.thickness_m, pc.window)
     });
+    let arch = match (scn.arch, silo) {
+        (Some(settings), Some(s)) => {
+            let (xl, xr) = s.outlet_lips();
+            let (lw, rw) = (w.walls.find("left_hopper"), w.walls.find("right_hopper"));
+            match (lw, rw) {
+                (Some(lw), Some(rw)) => Some(ArchDetector::new(
+                    Outlet {
+                        left: Vector::new(xl, 0.0),
+                        right: Vector::new(xr, 0.0),
+                        left_wall: w.walls.list[lw].clone(),
+                        right_wall: w.walls.list[rw].clone(),
+                    },
+                    settings,
+                    0.0,
+                )),
+                _ => None,
+            }
+        }
+        _ => None,
+    };
     Scene {
         world: w,
         procs,
         pressure,
         log: RunLog::default(),
+        arch,
+        force_network: scn.force_network,
+        overlap_mark_ratio: scn.overlap_mark_ratio,
     }
 }
 
@@ -325,9 +355,56 @@ impl SavedState {
     }
 }
 
-fn frame(w: &World, log: &RunLog) -> Frame {
+fn frame(sc: &Scene) -> Frame {
+    let w = &sc.world;
+    let log = &sc.log;
     let p = &w.particles;
+    let (mut contacts, mut contact_force, mut overlap_marks) = (Vec::new(), Vec::new(), Vec::new());
+    if sc.force_network || sc.overlap_mark_ratio.is_some() {
+        let nl = &w.nl;
+        for k in 0..nl.len() {
+            let (i, j) = (nl.first[k] as usize, nl.second[k] as usize);
+            let d = p.pos[i] - p.pos[j];
+            let ov = p.radius[i] + p.radius[j] - d.norm();
+            if ov <= 0.0 {
+                continue;
+            }
+            let (a, b) = (
+                [p.pos[i].x as f32, p.pos[i].y as f32],
+                [p.pos[j].x as f32, p.pos[j].y as f32],
+            );
+            if sc.force_network {
+                contacts.push([a, b]);
+                contact_force.push(nl.force[k].dot(&d.normalize()) as f32);
+            }
+            if let Some(th) = sc.overlap_mark_ratio {
+                if ov / p.radius[i].min(p.radius[j]) > th {
+                    overlap_marks.push([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]);
+                }
+            }
+        }
+    }
+    let chain = sc.arch.as_ref().and_then(|a| a.chain());
+    let (arch_points, arch_radii) = match chain {
+        Some(c) => (
+            c.points
+                .iter()
+                .map(|q| [q[0] as f32, q[1] as f32])
+                .collect(),
+            c.ids
+                .iter()
+                .map(|&id| w.nl.slot_of(id).map_or(0.003, |s| p.radius[s]) as f32)
+                .collect(),
+        ),
+        None => (Vec::new(), Vec::new()),
+    };
     Frame {
+        arch_state: sc.arch.as_ref().map(|a| a.chain().is_some() as u8),
+        arch_points,
+        arch_radii,
+        contacts,
+        contact_force,
+        overlap_marks,
         t: w.time,
         step: w.steps,
         ids: p.id.clone(),
@@ -552,7 +629,30 @@ pub fn run(
     let mut sent_events = scene.log.events.len();
     let mut empty = false;
     let send_frame = |scene: &mut Scene, frames: &mut u64| -> Option<String> {
-        let f = frame(&scene.world, &scene.log);
+        if scene.world.time >= 0.0 {
+            let (t, n) = (scene.world.time, scene.log.discharged);
+            if let Some(a) = scene.arch.as_mut() {
+                let text = match a.update(&scene.world.particles, t, n) {
+                    ArchChange::Formed => {
+                        let e = a.events.last().unwrap();
+                        Some(format!(
+                            "arch formed over the outlet: {} particles, span {:.4} m, {:.4} m high; flow stopped at t = {:.3} s",
+                            e.n_particles, e.span_m, e.height_m, e.t_formed
+                        ))
+                    }
+                    ArchChange::Broken => Some("arch broken: flow resumes".to_string()),
+                    ArchChange::None => None,
+                };
+                if let Some(text) = text {
+                    let _ = tx.send(Message::Event {
+                        t,
+                        text,
+                        level: "WARN",
+                    });
+                }
+            }
+        }
+        let f = frame(scene);
         let g = guard(&scene.world, opts.max_overlap_ratio, f.max_overlap_ratio);
         let t = f.t;
         let _ = tx.send(Message::Frame(f));
@@ -708,6 +808,11 @@ pub fn run(
         inserted: scene.log.inserted,
         reinserted: scene.log.reinserted,
         wall_segments: segments,
+        arch_events: scene
+            .arch
+            .as_ref()
+            .map(|a| a.events.clone())
+            .unwrap_or_default(),
         bottom_wall_mean_normal_pressure_pa: bottom_mean,
         pressure_thickness_m: scn.pressure.as_ref().map(|p| p.thickness_m),
         pressure_window_s: scn

@@ -5,6 +5,7 @@
 //! (feature `rerun`) is the only part that does.
 #![warn(missing_docs)]
 
+pub mod arch;
 pub mod check;
 pub mod cli;
 pub mod contact;

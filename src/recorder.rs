@@ -104,6 +104,8 @@ struct Logger {
     rec: rerun::RecordingStream,
     gate: Option<usize>,
     gate_drawn: bool,
+    arch_drawn: bool,
+    marks_drawn: bool,
     scene: Option<SceneInfo>,
 }
 
@@ -197,6 +199,67 @@ impl Logger {
             "plots/max_overlap_ratio",
             &rerun::Scalars::single(f.max_overlap_ratio),
         )?;
+        if let Some(a) = f.arch_state {
+            self.rec
+                .log("plots/arch_state", &rerun::Scalars::single(a as f64))?;
+            if f.arch_points.is_empty() {
+                if self.arch_drawn {
+                    self.rec.log("silo/arch", &rerun::Clear::recursive())?;
+                    self.arch_drawn = false;
+                }
+            } else {
+                let pts: Vec<[f32; 2]> = f.arch_points.iter().map(|&p| flip(p)).collect();
+                self.rec.log(
+                    "silo/arch/particles",
+                    &rerun::Points2D::new(pts.clone())
+                        .with_radii(f.arch_radii.iter().map(|r| r * 1.1))
+                        .with_colors([[220u8, 30, 30, 255]]),
+                )?;
+                self.rec.log(
+                    "silo/arch/chain",
+                    &rerun::LineStrips2D::new([pts])
+                        .with_colors([[255u8, 255, 255, 255]])
+                        .with_radii([0.0008f32]),
+                )?;
+                self.arch_drawn = true;
+            }
+        }
+        if !f.contacts.is_empty() {
+            let fmax = f.contact_force.iter().cloned().fold(1e-9f32, f32::max);
+            let colours: Vec<[u8; 4]> = f
+                .contact_force
+                .iter()
+                .map(|&c| {
+                    let x = (c / fmax).clamp(0.0, 1.0);
+                    [
+                        (60.0 + 195.0 * x) as u8,
+                        (60.0 * (1.0 - x)) as u8,
+                        (200.0 * (1.0 - x)) as u8,
+                        255,
+                    ]
+                })
+                .collect();
+            let radii: Vec<f32> = f
+                .contact_force
+                .iter()
+                .map(|&c| 0.0003 + 0.0012 * (c / fmax).clamp(0.0, 1.0))
+                .collect();
+            self.rec.log(
+                "silo/contacts",
+                &rerun::LineStrips2D::new(f.contacts.iter().map(|[a, b]| [flip(*a), flip(*b)]))
+                    .with_colors(colours)
+                    .with_radii(radii),
+            )?;
+        }
+        if !f.overlap_marks.is_empty() || self.marks_drawn {
+            self.rec.log(
+                "silo/overlaps",
+                &rerun::Points2D::new(f.overlap_marks.iter().map(|&p| flip(p)))
+                    .with_radii([0.0015f32])
+                    .with_colors([[255u8, 0, 255, 255]]),
+            )?;
+            self.marks_drawn = !f.overlap_marks.is_empty();
+        }
         Ok(())
     }
 
@@ -269,6 +332,8 @@ pub fn spawn(
                 rec,
                 gate: None,
                 gate_drawn: false,
+                arch_drawn: false,
+                marks_drawn: false,
                 scene: None,
             };
             let mut report = RecorderReport::default();

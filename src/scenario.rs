@@ -68,6 +68,23 @@ struct File {
     discharge: Option<DischargeSec>,
     strata: Option<StrataSec>,
     pressure: Option<PressureSec>,
+    arch: Option<ArchSec>,
+    view: Option<ViewSec>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ArchSec {
+    detect: Option<bool>,
+    window_s: Option<Real>,
+    rest_speed_m_s: Option<Real>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ViewSec {
+    force_network: Option<bool>,
+    overlap_mark_ratio: Option<Real>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -299,6 +316,12 @@ pub struct Scenario {
     pub strata_fill_period_s: Option<Real>,
     /// Wall pressure measurement, if any.
     pub pressure: Option<PressureConfig>,
+    /// Arch detection over the outlet (discharges; on by default).
+    pub arch: Option<crate::arch::ArchSettings>,
+    /// Record the contact force network at every frame.
+    pub force_network: bool,
+    /// Mark contacts whose overlap exceeds this fraction of the smaller radius.
+    pub overlap_mark_ratio: Option<Real>,
 }
 
 fn line_of(src: &str, path: &[&str]) -> Option<usize> {
@@ -858,6 +881,46 @@ impl Scenario {
                 })
             }
         };
+        let arch = match (&file.arch, &silo, discharge) {
+            (_, None, _) | (_, _, DischargeMode::Closed) => {
+                if file.arch.as_ref().is_some_and(|a| a.detect == Some(true)) {
+                    return Err(cx.err("arch.detect", "arch detection needs a silo whose outlet opens (discharge mode \"varied\" or \"constant\")"));
+                }
+                None
+            }
+            (None, Some(_), _) => Some(crate::arch::ArchSettings::default()),
+            (Some(a), Some(_), _) => {
+                if a.detect == Some(false) {
+                    None
+                } else {
+                    let d = crate::arch::ArchSettings::default();
+                    Some(crate::arch::ArchSettings {
+                        window_s: a
+                            .window_s
+                            .map(|v| cx.positive("arch.window_s", v))
+                            .transpose()?
+                            .unwrap_or(d.window_s),
+                        rest_speed_m_s: a
+                            .rest_speed_m_s
+                            .map(|v| cx.positive("arch.rest_speed_m_s", v))
+                            .transpose()?
+                            .unwrap_or(d.rest_speed_m_s),
+                        ..d
+                    })
+                }
+            }
+        };
+        let force_network = file
+            .view
+            .as_ref()
+            .and_then(|v| v.force_network)
+            .unwrap_or(false);
+        let overlap_mark_ratio = file
+            .view
+            .as_ref()
+            .and_then(|v| v.overlap_mark_ratio)
+            .map(|r| cx.positive("view.overlap_mark_ratio", r))
+            .transpose()?;
         if fill.is_none() && bodies.is_empty() {
             return Err(cx.err("bodies", "the scenario has no particles: add `[[bodies]]` or `[particles]` with classes and a fill"));
         }
@@ -884,6 +947,9 @@ impl Scenario {
             strata_layer_m,
             strata_fill_period_s,
             pressure,
+            arch,
+            force_network,
+            overlap_mark_ratio,
         })
     }
 

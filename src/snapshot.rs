@@ -59,6 +59,18 @@ pub struct Frame {
     pub max_overlap_ratio: f64,
     /// Whether each wall is active (the gate opens).
     pub wall_active: Vec<bool>,
+    /// 1 while an arch blocks the outlet, else 0 (None without a detector).
+    pub arch_state: Option<u8>,
+    /// The arch's particle centres (m), in chain order; empty when flowing.
+    pub arch_points: Vec<[f32; 2]>,
+    /// The arch's particle radii (m).
+    pub arch_radii: Vec<f32>,
+    /// Force network: segments between touching centres (m) (empty unless enabled).
+    pub contacts: Vec<[[f32; 2]; 2]>,
+    /// Normal force of each contact segment (N).
+    pub contact_force: Vec<f32>,
+    /// Midpoints of contacts whose overlap passes the mark threshold (m).
+    pub overlap_marks: Vec<[f32; 2]>,
 }
 
 /// A message to the recorder.

@@ -60,6 +60,8 @@ pub struct Summary {
     pub reinserted: usize,
     /// Per wall segment: mean normal and shear pressure over the window.
     pub wall_segments: Vec<crate::pressure::SegmentSummary>,
+    /// Arches detected over the outlet.
+    pub arch_events: Vec<crate::arch::ArchEvent>,
     /// Mean normal pressure along the bottom (hopper) walls, C to D of Fig. 2 (Pa).
     pub bottom_wall_mean_normal_pressure_pa: Option<f64>,
     /// Thickness turning N/m into Pa (m).
