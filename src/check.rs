@@ -55,6 +55,8 @@ pub struct CheckReport {
     pub stable_dt: Option<Real>,
     /// Shortest contact time (s).
     pub min_contact_time: Real,
+    /// How an automatic dt was chosen.
+    pub dt_auto: Option<(Real, Real)>,
 }
 
 impl CheckReport {
@@ -170,6 +172,7 @@ pub fn check(scn: &Scenario) -> CheckReport {
             .fold(Real::INFINITY, Real::min),
         contacts,
         stable_dt,
+        dt_auto: scn.dt_auto,
     }
 }
 

@@ -445,6 +445,49 @@ pub fn fill_cache_key(scn: &Scenario) -> String {
     format!("{}-{h:016x}", env!("CARGO_PKG_VERSION"))
 }
 
+/// Energy watch of the guard: with no particle added or removed and static walls, the total
+/// mechanical energy (kinetic + gravitational + elastic) of a dissipative system cannot grow.
+/// Growth beyond 5 % of the kinetic plus elastic energy on three frames in a row stops the run.
+#[derive(Debug, Default)]
+pub struct EnergyGuard {
+    last: Option<(Real, (usize, usize, usize, usize))>,
+    strikes: u32,
+}
+
+impl EnergyGuard {
+    /// Checks one frame; returns the reason to stop, if any.
+    pub fn check(&mut self, w: &World, log: &RunLog) -> Option<String> {
+        if w.walls.list.iter().any(|wl| wl.vel != Vector::zeros()) {
+            return None;
+        }
+        let key = (
+            w.particles.len(),
+            log.inserted,
+            log.reinserted,
+            log.discharged,
+        );
+        let ke = w.particles.kinetic_energy();
+        let el = w.elastic_energy();
+        let e = ke + el + w.potential_energy();
+        let mut out = None;
+        if let Some((e0, k0)) = self.last {
+            if k0 == key && e > e0 + 0.05 * (ke + el) + 1e-12 {
+                self.strikes += 1;
+                if self.strikes >= 3 {
+                    out = Some(format!(
+                        "step {}: the total energy grew with no input, from {e0:.6e} J to {e:.6e} J over three frames (t = {:.6} s): the integrator is unstable at this dt",
+                        w.steps, w.time
+                    ));
+                }
+            } else {
+                self.strikes = 0;
+            }
+        }
+        self.last = Some((e, key));
+        out
+    }
+}
+
 /// The guard: a non-finite state or an overlap beyond `max_ratio` of a radius stops the run.
 pub fn guard(w: &World, max_ratio: Real, overlap: Real) -> Option<String> {
     let p = &w.particles;
@@ -628,7 +671,8 @@ pub fn run(
     let mut last_progress = Instant::now();
     let mut sent_events = scene.log.events.len();
     let mut empty = false;
-    let send_frame = |scene: &mut Scene, frames: &mut u64| -> Option<String> {
+    let mut energy = EnergyGuard::default();
+    let mut send_frame = |scene: &mut Scene, frames: &mut u64| -> Option<String> {
         if scene.world.time >= 0.0 {
             let (t, n) = (scene.world.time, scene.log.discharged);
             if let Some(a) = scene.arch.as_mut() {
@@ -653,7 +697,8 @@ pub fn run(
             }
         }
         let f = frame(scene);
-        let g = guard(&scene.world, opts.max_overlap_ratio, f.max_overlap_ratio);
+        let g = guard(&scene.world, opts.max_overlap_ratio, f.max_overlap_ratio)
+            .or_else(|| energy.check(&scene.world, &scene.log));
         let t = f.t;
         let _ = tx.send(Message::Frame(f));
         if let Some(pr) = scene.pressure.as_mut() {

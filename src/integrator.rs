@@ -7,6 +7,12 @@
 //!   w(n+1) = w(n-1) + 2 dt P(n), z(n+1) = z(n-1) + 2 dt w(n+1). Because z uses w(n+1) this is
 //!   unstable even for an undamped spring (largest root about 1 + w0 dt). Kept so the literal
 //!   reading is reachable; `siloflow check` refuses it.
+//! - [`Integrator::VerletImplicitDashpot`]: velocity Verlet whose dashpot is integrated exactly
+//!   over the step for the contact's two-body problem: the dashpot coefficient is replaced by
+//!   eta' = m* (1 - exp(-eta dt / m*)) / dt, which is eta for eta dt << m* and never removes more
+//!   than the relative normal velocity in one step. Heavy damping (Table 1 read literally,
+//!   zeta = 50) then no longer forces dt below 2 m*/eta: the limit is w0 dt < 2 as undamped.
+//!   It under-damps, relative to the linear dashpot, when eta dt / m* is not small.
 //! - [`Integrator::Leapfrog`]: the classic two-step leapfrog, eq. 26 with w(n):
 //!   z(n+1) = z(n-1) + 2 dt w(n). Stable undamped for w0 dt < 1, but any dashpot gives a
 //!   parasitic root of modulus 1 + lambda dt > 1 (lambda = eta / m*).
@@ -21,6 +27,8 @@ use crate::math::{AngVector, Real, Vector};
 pub enum Integrator {
     /// Velocity Verlet (kick-drift-kick), the default.
     VelocityVerlet,
+    /// Velocity Verlet with the dashpot integrated exactly per contact (stable for heavy damping).
+    VerletImplicitDashpot,
     /// The paper's eq. 25-26 exactly as printed (unstable).
     PaperCentralDifference,
     /// Two-step leapfrog, eq. 26 with w(n) (unstable with any damping).
@@ -44,6 +52,7 @@ impl Integrator {
     pub fn name(&self) -> &'static str {
         match self {
             Integrator::VelocityVerlet => "velocity_verlet",
+            Integrator::VerletImplicitDashpot => "verlet_implicit_dashpot",
             Integrator::PaperCentralDifference => "paper_central_difference",
             Integrator::Leapfrog => "leapfrog",
         }
@@ -53,6 +62,7 @@ impl Integrator {
     pub fn from_name(s: &str) -> Option<Self> {
         Some(match s {
             "velocity_verlet" => Integrator::VelocityVerlet,
+            "verlet_implicit_dashpot" => Integrator::VerletImplicitDashpot,
             "paper_central_difference" => Integrator::PaperCentralDifference,
             "leapfrog" => Integrator::Leapfrog,
             _ => return None,
@@ -61,11 +71,44 @@ impl Integrator {
 
     /// All names, for error messages.
     pub const NAMES: &'static str =
-        "\"velocity_verlet\", \"paper_central_difference\", \"leapfrog\"";
+        "\"velocity_verlet\", \"verlet_implicit_dashpot\", \"paper_central_difference\", \"leapfrog\"";
+
+    /// All schemes, for sweeps.
+    pub const ALL: [Integrator; 4] = [
+        Integrator::VelocityVerlet,
+        Integrator::VerletImplicitDashpot,
+        Integrator::PaperCentralDifference,
+        Integrator::Leapfrog,
+    ];
+
+    /// Whether the scheme is a velocity Verlet (kick-drift-kick) variant.
+    pub fn is_verlet(&self) -> bool {
+        matches!(
+            self,
+            Integrator::VelocityVerlet | Integrator::VerletImplicitDashpot
+        )
+    }
+
+    /// The dashpot coefficient (N s/m) the scheme applies for a contact of reduced mass
+    /// `m_eff` (kg) and damping `eta` (N s/m) at step `dt` (s).
+    #[inline(always)]
+    pub fn effective_eta(&self, eta: Real, m_eff: Real, dt: Real) -> Real {
+        match self {
+            Integrator::VerletImplicitDashpot => {
+                let x = eta * dt / m_eff;
+                if x < 1e-6 {
+                    eta * (1.0 - 0.5 * x)
+                } else {
+                    m_eff * (1.0 - (-x).exp()) / dt
+                }
+            }
+            _ => eta,
+        }
+    }
 
     /// Whether the scheme keeps the previous step's state (two-step schemes).
     pub fn two_step(&self) -> bool {
-        !matches!(self, Integrator::VelocityVerlet)
+        !self.is_verlet()
     }
 
     /// Stability on a linear spring-dashpot of natural frequency `w0` (rad/s) and damping ratio
@@ -74,6 +117,18 @@ impl Integrator {
         match self {
             Integrator::VelocityVerlet => {
                 Stability::Below(2.0 * ((1.0 + zeta * zeta).sqrt() - zeta) / w0)
+            }
+            Integrator::VerletImplicitDashpot => {
+                // The effective damping ratio at the limit dt is what the scheme applies there;
+                // iterate the fixed point dt = 2 (sqrt(1 + z'^2) - z') / w0 (z' <= zeta).
+                let mut dt_lim: Real = 2.0 / w0;
+                for _ in 0..50 {
+                    let m: Real = 1.0; // zeta' depends on eta dt / m* = 2 zeta w0 dt only
+                    let eta = 2.0 * zeta * w0 * m;
+                    let z_eff = self.effective_eta(eta, m, dt_lim) / (2.0 * w0 * m);
+                    dt_lim = 2.0 * ((1.0 + z_eff * z_eff).sqrt() - z_eff) / w0;
+                }
+                Stability::Below(dt_lim)
             }
             Integrator::PaperCentralDifference => Stability::Never {
                 growth_per_step: 1.0 + w0 * dt,

@@ -112,9 +112,26 @@ struct PressureSec {
 #[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct TimeSec {
-    dt_s: Real,
+    dt_s: DtSec,
     duration_s: Real,
     integrator: Option<String>,
+    /// With dt_s = "auto": time steps per shortest contact (accuracy target).
+    auto_steps_per_contact: Option<Real>,
+    /// With dt_s = "auto": at most this fraction of the stable dt.
+    auto_stability_fraction: Option<Real>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(untagged)]
+enum DtSec {
+    Value(Real),
+    Word(String),
+}
+
+impl Default for DtSec {
+    fn default() -> Self {
+        DtSec::Value(0.0)
+    }
 }
 
 #[derive(Deserialize, Debug)]
@@ -322,6 +339,8 @@ pub struct Scenario {
     pub force_network: bool,
     /// Mark contacts whose overlap exceeds this fraction of the smaller radius.
     pub overlap_mark_ratio: Option<Real>,
+    /// `dt_s = "auto"`: (steps per shortest contact, fraction of the stable dt) it was made from.
+    pub dt_auto: Option<(Real, Real)>,
 }
 
 fn line_of(src: &str, path: &[&str]) -> Option<usize> {
@@ -500,7 +519,44 @@ impl Scenario {
                 ));
             }
         }
-        let dt = cx.positive("time.dt_s", file.time.dt_s)?;
+        let auto = match &file.time.dt_s {
+            DtSec::Word(w) if w == "auto" => Some((
+                cx.positive(
+                    "time.auto_steps_per_contact",
+                    file.time.auto_steps_per_contact.unwrap_or(50.0),
+                )?,
+                cx.positive(
+                    "time.auto_stability_fraction",
+                    file.time.auto_stability_fraction.unwrap_or(0.5),
+                )?,
+            )),
+            DtSec::Word(w) => {
+                return Err(cx.err(
+                    "time.dt_s",
+                    format!("\"{w}\": give a time step in seconds or \"auto\""),
+                ))
+            }
+            DtSec::Value(_) => {
+                if file.time.auto_steps_per_contact.is_some()
+                    || file.time.auto_stability_fraction.is_some()
+                {
+                    return Err(cx.err("time.dt_s", "auto_steps_per_contact / auto_stability_fraction only apply with dt_s = \"auto\""));
+                }
+                None
+            }
+        };
+        if let Some((_, f)) = auto {
+            if f > 1.0 {
+                return Err(cx.err(
+                    "time.auto_stability_fraction",
+                    format!("must be at most 1, got {f}"),
+                ));
+            }
+        }
+        let dt = match file.time.dt_s {
+            DtSec::Value(v) => cx.positive("time.dt_s", v)?,
+            DtSec::Word(_) => 1e-6, // replaced below once the contacts are known
+        };
         let duration = cx.non_negative("time.duration_s", file.time.duration_s)?;
         let integrator = match &file.time.integrator {
             None => Integrator::VelocityVerlet,
@@ -924,7 +980,7 @@ impl Scenario {
         if fill.is_none() && bodies.is_empty() {
             return Err(cx.err("bodies", "the scenario has no particles: add `[[bodies]]` or `[particles]` with classes and a fill"));
         }
-        Ok(Scenario {
+        let mut scn = Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_string()),
             description: file.description.unwrap_or_default(),
             figure: file.figure,
@@ -950,7 +1006,19 @@ impl Scenario {
             arch,
             force_network,
             overlap_mark_ratio,
-        })
+            dt_auto: auto,
+        };
+        if let Some((steps, fraction)) = auto {
+            let rep = crate::check::check(&scn);
+            let Some(stable) = rep.stable_dt else {
+                return Err(cx.err(
+                    "time.dt_s",
+                    format!("\"auto\" needs a scheme that is stable at some dt; {} is not on these contacts", integrator.name()),
+                ));
+            };
+            scn.dt = (rep.min_contact_time / steps).min(fraction * stable);
+        }
+        Ok(scn)
     }
 
     /// All walls of the scene: the silo's (gate last among them) and then the extra ones.

@@ -174,7 +174,7 @@ impl World {
     /// compaction during this step.
     pub fn step(&mut self) -> usize {
         let mut removed = 0;
-        if self.integrator == Integrator::VelocityVerlet {
+        if self.integrator.is_verlet() {
             if !self.forces_valid {
                 removed += self.rebuild();
                 self.evaluate_forces(false);
@@ -257,6 +257,7 @@ impl World {
         let m = self.nl.len();
         let dt = self.dt;
         let law = self.pp;
+        let integ = self.integrator;
         let p = &self.particles;
         let (first, second) = (&self.nl.first, &self.nl.second);
         let spring = SharedMut::new(&mut self.nl.spring);
@@ -293,15 +294,8 @@ impl World {
                 let v_rel = vi - vj;
                 let (mi, mj) = (p.mass[i], p.mass[j]);
                 let m_eff = mi * mj / (mi + mj);
-                let cf = contact_force(
-                    &law,
-                    &n,
-                    overlap,
-                    &v_rel,
-                    law.eta(m_eff),
-                    &mut spring[k],
-                    dt,
-                );
+                let eta = integ.effective_eta(law.eta(m_eff), m_eff, dt);
+                let cf = contact_force(&law, &n, overlap, &v_rel, eta, &mut spring[k], dt);
                 force[k] = cf.force;
                 // M = R F_s (paper, after eq. 18): torque per unit radius, same for both.
                 tq[k] = cross(&(-n), &cf.ft);
@@ -387,7 +381,7 @@ impl World {
                 let mut t = tsum * ri;
                 // Eq. 11-17: wall contacts.
                 let (wf_i, tw) = wall_contacts(
-                    walls, &law, &x[k], &v[k], om[k], ri, mass[i], &mut ws[k], dt,
+                    walls, &law, &x[k], &v[k], om[k], ri, mass[i], &mut ws[k], dt, integ,
                 );
                 f += wf_i.0;
                 t += tw;
@@ -399,7 +393,7 @@ impl World {
                 if update {
                     let acc = f * im[i] + g;
                     let alpha = t * ii[i];
-                    if integ == Integrator::VelocityVerlet {
+                    if integ.is_verlet() {
                         integrator::verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
                     } else {
                         integ.two_step_update(
@@ -505,6 +499,44 @@ impl World {
         Ok(())
     }
 
+    /// Energy stored in the contact springs (J): 1/2 k_n delta^2 + 1/2 k_s |spring|^2 over pair
+    /// and wall contacts (the springs of eq. 6, 8, 13, 14).
+    pub fn elastic_energy(&self) -> Real {
+        let p = &self.particles;
+        let mut e = 0.0;
+        if self.nl.start.len() == p.len() + 1 {
+            for k in 0..self.nl.len() {
+                let (i, j) = (self.nl.first[k] as usize, self.nl.second[k] as usize);
+                let ov = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).norm();
+                if ov > 0.0 {
+                    e += 0.5 * self.pp.kn * ov * ov
+                        + 0.5 * self.pp.ks * self.nl.spring[k].norm_squared();
+                }
+            }
+        }
+        for i in 0..p.len() {
+            for w in self.walls.list.iter().filter(|w| w.active) {
+                let h = w.closest(&p.pos[i]);
+                if h.dist < p.radius[i] {
+                    let ov = p.radius[i] - h.dist;
+                    e += 0.5 * self.pw.kn * ov * ov;
+                }
+            }
+            for s in p.wall_springs[i].iter().filter(|s| s.wall != u32::MAX) {
+                e += 0.5 * self.pw.ks * s.spring.norm_squared();
+            }
+        }
+        e
+    }
+
+    /// Gravitational potential energy (J), zero at the origin.
+    pub fn potential_energy(&self) -> Real {
+        let p = &self.particles;
+        (0..p.len())
+            .map(|i| -p.mass[i] * self.gravity.dot(&p.pos[i]))
+            .sum()
+    }
+
     /// Number of pairs currently touching.
     pub fn contact_count(&self) -> usize {
         self.nl
@@ -533,6 +565,7 @@ fn wall_contacts(
     m: Real,
     springs: &mut [WallSpring; MAX_WALL_CONTACTS],
     dt: Real,
+    integ: Integrator,
 ) -> ((Vector, [WallForce; MAX_WALL_CONTACTS]), AngVector) {
     let mut hits = [(0usize, None); MAX_WALL_CONTACTS];
     let mut nh = 0;
@@ -592,7 +625,8 @@ fn wall_contacts(
         // Eq. 15-16: overlap; eq. 17: relative velocity of the contact point.
         let overlap = r - h.dist;
         let vc = v + ang_cross(omega, &(-h.n * r)) - wall.vel;
-        let cf = contact_force(law, &h.n, overlap, &vc, law.eta(m), &mut spring, dt);
+        let eta = integ.effective_eta(law.eta(m), m, dt);
+        let cf = contact_force(law, &h.n, overlap, &vc, eta, &mut spring, dt);
         f += cf.force;
         t += cross(&(-h.n * r), &cf.ft);
         out[no] = WallSpring {

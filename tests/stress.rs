@@ -1,0 +1,223 @@
+//! Stress suite: stability limits measured against the predicted ones, heavy damping, fast
+//! impacts, mixed sizes and long undamped runs. (The slow sweeps live in the work-precision
+//! benchmark, `siloflow bench`.)
+
+mod common;
+use common::*;
+use siloflow::contact::damping::{damping_ratio, zeta_from_restitution};
+use siloflow::contact::{ContactLaw, Damping};
+use siloflow::grid::{brute_force_pairs, NeighbourList};
+use siloflow::integrator::{Integrator, Stability};
+use siloflow::math::{Real, Vector, PI};
+use siloflow::walls::Wall;
+
+fn mass(r: Real) -> Real {
+    4.0 / 3.0 * PI * r.powi(3) * 1033.0
+}
+
+/// A frictionless particle pressed on a floor by a strong gravity, 5 um off equilibrium.
+/// Returns the final amplitude ratio (infinite if it blew up).
+fn pressed(integ: Integrator, damping: Damping, dt: Real, steps: usize) -> Real {
+    let l = ContactLaw {
+        kn: 2.8322e4,
+        ks: 0.0,
+        mu: 0.0,
+        damping,
+    };
+    let r = 0.003;
+    let g = 3000.0;
+    let y_eq = r - mass(r) * g / l.kn;
+    let mut w = world(
+        &[disk(r, (0.0, y_eq - 5e-6), (0.0, 0.0))],
+        vec![Wall::new(
+            "floor",
+            Vector::new(-1.0, 0.0),
+            Vector::new(1.0, 0.0),
+        )],
+        l,
+        l,
+        (0.0, -g),
+        dt,
+        integ,
+    );
+    let mut amp: Real = 0.0;
+    for s in 0..steps {
+        w.step();
+        let y = w.particles.pos[0].y;
+        if !y.is_finite() || (y - y_eq).abs() > 1.0 {
+            return Real::INFINITY;
+        }
+        if s + 100 >= steps {
+            amp = amp.max((y - y_eq).abs());
+        }
+    }
+    amp / 5e-6
+}
+
+#[test]
+fn verlet_blows_up_where_the_predicted_limit_says() {
+    let m = mass(0.003);
+    let w0 = (2.8322e4 / m).sqrt();
+    for &e in &[1.0, 0.5, 0.1] {
+        let d = if e == 1.0 {
+            Damping::Eta(0.0)
+        } else {
+            Damping::Restitution(e)
+        };
+        let zeta = if e == 1.0 {
+            0.0
+        } else {
+            zeta_from_restitution(e)
+        };
+        let Stability::Below(lim) = Integrator::VelocityVerlet.stability(w0, zeta, 0.0) else {
+            panic!()
+        };
+        let below = pressed(Integrator::VelocityVerlet, d, 0.95 * lim, 4000);
+        let above = pressed(Integrator::VelocityVerlet, d, 1.2 * lim, 20000);
+        assert!(
+            below.is_finite() && below < 10.0,
+            "e = {e}: stable at 0.95 x limit, got {below}"
+        );
+        assert!(above > 1e3, "e = {e}: unstable at 1.2 x limit, got {above}");
+    }
+}
+
+#[test]
+fn implicit_dashpot_survives_the_literal_damping_at_the_paper_dt() {
+    // Table 1 read literally: eta = 130.48 N s/m, zeta ~ 50 for this particle on a wall.
+    let m = mass(0.003);
+    let z = damping_ratio(2.8322e4, 130.48, m);
+    assert!(z > 20.0);
+    let dt = 5.2711e-6;
+    let plain = pressed(Integrator::VelocityVerlet, Damping::Eta(130.48), dt, 2000);
+    let implicit = pressed(
+        Integrator::VerletImplicitDashpot,
+        Damping::Eta(130.48),
+        dt,
+        2000,
+    );
+    assert!(
+        plain.is_infinite() || plain > 1e3,
+        "plain Verlet must blow up: {plain}"
+    );
+    assert!(
+        implicit < 1.0,
+        "the implicit dashpot must stay stable and damp: {implicit}"
+    );
+    let Stability::Below(lim) =
+        Integrator::VerletImplicitDashpot.stability((2.8322e4 / m).sqrt(), z, dt)
+    else {
+        panic!()
+    };
+    assert!(lim > dt, "predicted limit {lim} must admit the paper's dt");
+}
+
+#[test]
+fn fast_impacts_are_resolved_or_stopped_by_the_guard() {
+    // 20 m/s onto a wall: overlap ~ v sqrt(m/k) = 0.3 R, resolved with the rebound speed
+    // given by e; 60 m/s: ~0.65 R, which the guard (limit 0.5 R) refuses to call physical.
+    let r = 0.003;
+    let l = law(Damping::Restitution(0.5), 0.0);
+    let pw = ContactLaw { kn: 5.6645e4, ..l };
+    for (v, allowed) in [(20.0, true), (60.0, false)] {
+        let mut w = world(
+            &[disk(r, (0.0, r + 1e-4), (0.0, -v))],
+            vec![Wall::new(
+                "floor",
+                Vector::new(-1.0, 0.0),
+                Vector::new(1.0, 0.0),
+            )],
+            l,
+            pw,
+            (0.0, 0.0),
+            1e-7,
+            Integrator::VelocityVerlet,
+        );
+        let mut worst: Real = 0.0;
+        for _ in 0..4000 {
+            w.step();
+            worst = worst.max(w.max_overlap_ratio());
+        }
+        let tripped = siloflow::driver::guard(&w, 0.5, worst).is_some();
+        assert_eq!(!tripped, allowed, "v = {v}: worst overlap {worst}");
+        if allowed {
+            let e = w.particles.vel[0].y / v;
+            assert!((e - 0.5).abs() < 0.02, "rebound e = {e}");
+        }
+    }
+}
+
+#[test]
+fn mixed_tiny_and_large_particles_are_paired_correctly() {
+    let mut inits = Vec::new();
+    let mut rng = siloflow::fill::Rng::new(9);
+    while inits.len() < 300 {
+        let r = if inits.len() % 10 == 0 { 0.01 } else { 0.0005 };
+        let p = Vector::new(0.3 * rng.uniform(), 0.3 * rng.uniform());
+        if inits
+            .iter()
+            .all(|q: &siloflow::particles::ParticleInit| (q.pos - p).norm() > q.radius + r)
+        {
+            inits.push(disk(r, (p.x, p.y), (0.0, 0.0)));
+        }
+    }
+    let l = law(Damping::Restitution(0.5), 0.3);
+    let mut w = world(
+        &inits,
+        vec![],
+        l,
+        l,
+        (0.0, 0.0),
+        1e-6,
+        Integrator::VelocityVerlet,
+    );
+    let mut nl = NeighbourList::new(0.0003);
+    nl.save_history(&w.particles);
+    nl.build(&mut w.particles);
+    let mut got: Vec<(u32, u32)> = (0..nl.len()).map(|k| (nl.first[k], nl.second[k])).collect();
+    got.sort();
+    assert_eq!(got, brute_force_pairs(&w.particles, 0.0003));
+}
+
+#[test]
+fn long_undamped_run_keeps_its_energy() {
+    // Two elastic frictionless beans bouncing in a closed box for 2 million steps.
+    let l = ContactLaw {
+        kn: 2.8322e4,
+        ks: 0.0,
+        mu: 0.0,
+        damping: Damping::Eta(0.0),
+    };
+    let b = |a: (Real, Real), c: (Real, Real)| {
+        Wall::new("w", Vector::new(a.0, a.1), Vector::new(c.0, c.1))
+    };
+    let mut w = world(
+        &[
+            disk(0.003, (0.02, 0.03), (0.7, -0.3)),
+            disk(0.00375, (0.05, 0.05), (-0.4, 0.5)),
+        ],
+        vec![
+            b((0.0, 0.0), (0.1, 0.0)),
+            b((0.1, 0.0), (0.1, 0.1)),
+            b((0.1, 0.1), (0.0, 0.1)),
+            b((0.0, 0.1), (0.0, 0.0)),
+        ],
+        l,
+        l,
+        (0.0, -9.81),
+        2e-6,
+        Integrator::VelocityVerlet,
+    );
+    let energy = |w: &siloflow::world::World| {
+        w.particles.kinetic_energy() + w.potential_energy() + w.elastic_energy()
+    };
+    let e0 = energy(&w);
+    let mut worst: Real = 0.0;
+    for s in 0..2_000_000 {
+        w.step();
+        if s % 1000 == 0 {
+            worst = worst.max(((energy(&w) - e0) / e0).abs());
+        }
+    }
+    assert!(worst < 5e-3, "relative energy drift {worst}");
+}
