@@ -30,6 +30,31 @@ enum Command {
         /// Scenario file (TOML).
         scenario: PathBuf,
     },
+    /// Benchmarks: work-precision of the integrators, validation against physics.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum BenchCommand {
+    /// Error against a reference and run time, per integrator over a ladder of dt; writes
+    /// work-precision.csv and work-precision.md.
+    WorkPrecision {
+        /// Fewer steps and one seed (a minute instead of several).
+        #[arg(long)]
+        quick: bool,
+        /// Directory for the two files.
+        #[arg(long, default_value = ".")]
+        out_dir: PathBuf,
+    },
+    /// Restitution sweep, Beverloo fit, Janssen column; writes validation.md.
+    Validate {
+        /// Output file.
+        #[arg(long, default_value = "validation.md")]
+        out: PathBuf,
+    },
 }
 
 #[derive(clap::Args, Debug, Default)]
@@ -94,6 +119,7 @@ pub fn main() -> i32 {
                 }
             }
         },
+        Some(Command::Bench { what }) => bench(what),
         Some(Command::Run(args)) => {
             let scn = match Scenario::from_path(&args.scenario) {
                 Ok(s) => s,
@@ -104,6 +130,54 @@ pub fn main() -> i32 {
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(format!("recordings/{}.rrd", scn.name)));
             run(scn, args, &out)
+        }
+    }
+}
+
+fn bench(what: BenchCommand) -> i32 {
+    match what {
+        BenchCommand::WorkPrecision { quick, out_dir } => {
+            let t = std::time::Instant::now();
+            eprintln!(
+                "siloflow: work-precision benchmark{}",
+                if quick { " (quick)" } else { "" }
+            );
+            let rows = crate::bench::work_precision(quick, true);
+            let header = format!(
+                "Produced by `siloflow bench work-precision{}` in {:.0} s on {} threads of this machine. Relative errors against an analytic value or, for the silo, against a velocity-Verlet run at the finest dt / 8 averaged over the same seeds. \"blew up\": the run diverged or the guard stopped it. Run time: wall-clock seconds of the case (single-threaded).",
+                if quick { " --quick" } else { "" },
+                t.elapsed().as_secs_f64(),
+                1
+            );
+            let csv = crate::bench::to_csv(&rows);
+            let md = crate::bench::to_markdown(&rows, &header);
+            let w = std::fs::create_dir_all(&out_dir)
+                .and_then(|_| std::fs::write(out_dir.join("work-precision.csv"), csv))
+                .and_then(|_| std::fs::write(out_dir.join("work-precision.md"), md));
+            match w {
+                Ok(()) => {
+                    eprintln!("wrote {}/work-precision.csv and .md", out_dir.display());
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    1
+                }
+            }
+        }
+        BenchCommand::Validate { out } => {
+            eprintln!("siloflow: validation runs (a few minutes)");
+            let md = crate::validate::validate(true);
+            match std::fs::write(&out, md) {
+                Ok(()) => {
+                    eprintln!("wrote {}", out.display());
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    1
+                }
+            }
         }
     }
 }

@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod arch;
+pub mod bench;
 pub mod check;
 pub mod cli;
 pub mod contact;
@@ -25,5 +26,6 @@ pub mod silo;
 pub mod snapshot;
 pub mod strata;
 pub mod summary;
+pub mod validate;
 pub mod walls;
 pub mod world;

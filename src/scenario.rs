@@ -603,10 +603,10 @@ impl Scenario {
                     }
                 };
                 let a = s.hopper_angle_deg;
-                if !(a > 0.0 && a < 90.0) {
+                if !(a >= 0.0 && a < 90.0) {
                     return Err(cx.err(
                         "silo.hopper_angle_deg",
-                        format!("must be between 0 and 90 degrees, got {a}"),
+                        format!("must be at least 0 (a flat bottom) and below 90 degrees, got {a}"),
                     ));
                 }
                 let silo = Silo {

@@ -66,20 +66,25 @@ fn head_on(
         dt,
         integ,
     );
+    // Contact start and end: zero crossings of the gap, interpolated within the step.
     let mut t_start = None;
     let mut t_end = None;
+    let gap =
+        |w: &siloflow::world::World| (w.particles.pos[1] - w.particles.pos[0]).norm() - (r1 + r2);
+    let mut g_prev = gap(&w);
     for _ in 0..(10.0 * steps_per_tc) as usize {
+        let t_prev = w.time;
         w.step();
-        let p = &w.particles;
-        let d = (p.pos[1] - p.pos[0]).norm();
-        let touching = d < r1 + r2;
-        if touching && t_start.is_none() {
-            t_start = Some(w.time - dt);
+        let g = gap(&w);
+        let cross = t_prev + dt * g_prev / (g_prev - g);
+        if g < 0.0 && g_prev >= 0.0 && t_start.is_none() {
+            t_start = Some(cross);
         }
-        if !touching && t_start.is_some() && t_end.is_none() {
-            t_end = Some(w.time);
+        if g >= 0.0 && g_prev < 0.0 && t_start.is_some() {
+            t_end = Some(cross);
             break;
         }
+        g_prev = g;
     }
     let p = &w.particles;
     let rel_after = (p.vel[1] - p.vel[0]).x;
@@ -100,7 +105,7 @@ fn collision_restitution_and_contact_time_at_50_steps() {
         );
         // Expect first-order errors in dt from the abrupt switch-on (a few % at t_c/dt = 50).
         assert!((e - e_req).abs() < 0.03, "e = {e} for requested {e_req}");
-        assert!((tc_meas - tc).abs() / tc < 0.04, "t_c {tc_meas} vs {tc}");
+        assert!((tc_meas - tc).abs() / tc < 0.02, "t_c {tc_meas} vs {tc}");
     }
 }
 
@@ -115,7 +120,7 @@ fn undamped_collision_is_elastic() {
     );
     assert_eq!(z, 0.0);
     assert!((e - 1.0).abs() < 0.01, "e = {e}");
-    assert!((tc_meas - tc).abs() / tc < 0.04);
+    assert!((tc_meas - tc).abs() / tc < 0.02);
 }
 
 #[test]
