@@ -431,3 +431,65 @@ pub fn to_markdown(rows: &[Row], header: &str) -> String {
     }
     s
 }
+
+/// One kernel's timing.
+#[derive(Clone, Debug)]
+pub struct KernelTiming {
+    /// Kernel name.
+    pub name: &'static str,
+    /// Elements it processes per call (particles or pairs).
+    pub elements: usize,
+    /// What an element is.
+    pub unit: &'static str,
+    /// Mean time per call (s).
+    pub seconds: Real,
+}
+
+/// Times the step's kernels on a settled scene with `threads` threads: the neighbour rebuild
+/// (binning + pair list), the pair contact loop, the particle loop (gather, wall contacts,
+/// integration) and the Verlet kick-drift, each repeated `reps` times.
+pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let mut sc = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
+    sc.world.parallel = threads > 1;
+    pool.install(|| {
+        let w = &mut sc.world;
+        w.rebuild();
+        let n = w.particles.len();
+        let mut out = Vec::new();
+        let mut time = |name, elements, unit, f: &mut dyn FnMut()| {
+            f();
+            let t = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            out.push(KernelTiming {
+                name,
+                elements,
+                unit,
+                seconds: t.elapsed().as_secs_f64() / reps as Real,
+            });
+        };
+        let pairs = w.nl.len();
+        time("neighbour rebuild", n, "particles", &mut || {
+            w.rebuild();
+        });
+        time("pair contacts", pairs, "pairs", &mut || w.pair_forces());
+        time(
+            "particle loop (gather + walls + update)",
+            n,
+            "particles",
+            &mut || w.particle_loop(false),
+        );
+        let saved = w.particles.clone();
+        time("Verlet kick-drift", n, "particles", &mut || w.kick_drift());
+        w.particles = saved;
+        let mut s2 = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
+        s2.world.parallel = threads > 1;
+        time("whole step (scene)", n, "particles", &mut || s2.step());
+        out
+    })
+}

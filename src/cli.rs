@@ -49,6 +49,33 @@ enum BenchCommand {
         #[arg(long, default_value = ".")]
         out_dir: PathBuf,
     },
+    /// Clogging over the outlet of the Fig. 7 silo, over outlets and seeds; writes clogging.md.
+    Clogging {
+        /// Outlet widths (m).
+        #[arg(long, value_delimiter = ',', default_value = "0.04,0.06,0.08")]
+        outlets: Vec<f64>,
+        /// Number of seeds per outlet.
+        #[arg(long, default_value_t = 5)]
+        seeds: u64,
+        /// Beans per run (the paper's mix).
+        #[arg(long, default_value_t = 7500)]
+        particles: usize,
+        /// Longest discharge per run (s).
+        #[arg(long, default_value_t = 60.0)]
+        max_time: f64,
+        /// Output file.
+        #[arg(long, default_value = "clogging.md")]
+        out: PathBuf,
+    },
+    /// Times the step's kernels on a scenario's settled scene, on 1 and 2 threads.
+    Kernels {
+        /// Scenario (default: scenarios/bench_reference.toml).
+        #[arg(default_value = "scenarios/bench_reference.toml")]
+        scenario: PathBuf,
+        /// Repetitions per kernel.
+        #[arg(long, default_value_t = 200)]
+        reps: usize,
+    },
     /// Restitution sweep, Beverloo fit, Janssen column; writes validation.md.
     Validate {
         /// Output file.
@@ -164,6 +191,50 @@ fn bench(what: BenchCommand) -> i32 {
                     1
                 }
             }
+        }
+        BenchCommand::Clogging {
+            outlets,
+            seeds,
+            particles,
+            max_time,
+            out,
+        } => {
+            let seeds: Vec<u64> = (1..=seeds).collect();
+            eprintln!(
+                "siloflow: clogging sweep, {} runs",
+                outlets.len() * seeds.len()
+            );
+            let md = crate::validate::clogging(&outlets, &seeds, particles, max_time, true);
+            match std::fs::write(&out, md) {
+                Ok(()) => {
+                    eprintln!("wrote {}", out.display());
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    1
+                }
+            }
+        }
+        BenchCommand::Kernels { scenario, reps } => {
+            let scn = match Scenario::from_path(&scenario) {
+                Ok(s) => s,
+                Err(e) => return fail_scenario(e),
+            };
+            println!("| kernel | threads | elements | time per call (us) | elements per s |\n|---|---|---|---|---|");
+            for threads in [1, 2] {
+                for k in crate::bench::kernels(&scn, threads, reps) {
+                    println!(
+                        "| {} | {threads} | {} {} | {:.1} | {:.3e} |",
+                        k.name,
+                        k.elements,
+                        k.unit,
+                        k.seconds * 1e6,
+                        k.elements as f64 / k.seconds
+                    );
+                }
+            }
+            0
         }
         BenchCommand::Validate { out } => {
             eprintln!("siloflow: validation runs (a few minutes)");

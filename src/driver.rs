@@ -877,3 +877,25 @@ pub fn run(
         recording: None,
     })
 }
+
+/// The scene of a scenario at t = 0: from the settled-fill cache in `cache_dir` when there is
+/// one, else settled here (and cached). Used by the benchmarks.
+pub fn settled(scn: &Scenario, cache_dir: Option<&Path>) -> Scene {
+    let mut sc = setup(scn);
+    let path =
+        cache_dir.map(|d| d.join(format!("{}-{}.state.json", scn.name, fill_cache_key(scn))));
+    if let Some(p) = path.as_ref().filter(|p| p.exists()) {
+        if SavedState::read(p).and_then(|s| sc.load_state(s)).is_ok() {
+            return sc;
+        }
+        sc = setup(scn);
+    }
+    while sc.world.time < -0.5 * scn.dt {
+        sc.step();
+    }
+    if let Some(p) = path {
+        let _ = std::fs::create_dir_all(p.parent().unwrap_or(Path::new(".")));
+        let _ = sc.save_state(&scn.name).write(&p);
+    }
+    sc
+}

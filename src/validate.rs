@@ -255,3 +255,164 @@ pub fn validate(progress: bool) -> String {
     }
     s
 }
+
+/// One run of the clogging sweep: seed, outlet (m), the arch events, discharged count, end time.
+#[derive(Clone, Debug)]
+pub struct ClogRun {
+    /// Seed of the fill.
+    pub seed: u64,
+    /// Outlet width (m).
+    pub outlet: Real,
+    /// Arches detected.
+    pub arches: Vec<crate::arch::ArchEvent>,
+    /// Discharged count at the end.
+    pub discharged: usize,
+    /// Time the run ended (s): at max_time, or when the silo emptied.
+    pub t_end: Real,
+    /// Whether it ended with the outlet blocked.
+    pub clogged_at_end: bool,
+}
+
+/// The paper's Fig. 7 silo (15-degree hopper, 0.4 m wide) with `n` beans of the paper's mix,
+/// discharged through `outlet` until `max_time` (s) or until it empties; arches detected at
+/// 10 frames/s with the default detector (1 s without discharge, beans near the outlet at rest).
+pub fn clog_run(outlet: Real, n: usize, seed: u64, max_time: Real, angle: Real) -> ClogRun {
+    let src = format!(
+        r#"
+[time]
+dt_s = 5.2711e-6
+duration_s = {max_time}
+[silo]
+width_m = 0.4
+height_m = 1.2
+hopper_angle_deg = {angle}
+outlet_width_m = {outlet}
+[particles]
+density_kg_m3 = 1033
+seed = {seed}
+classes = [{{ diameter_m = 0.006, count = {a} }}, {{ diameter_m = 0.0075, count = {b} }}]
+[particles.fill]
+method = "lattice"
+settle_s = 0.6
+settle_damping = {{ restitution = 0.1 }}
+[materials.particle_particle]
+damping = {{ gamma_per_s = 130.48 }}
+[materials.particle_wall]
+damping = {{ gamma_per_s = 139.62 }}
+"#,
+        a = n * 7 / 15,
+        b = n - n * 7 / 15
+    );
+    let scn = Scenario::from_str(&src, "clog").expect("valid");
+    let mut sc = driver::setup(&scn);
+    sc.world.parallel = false; // the sweep runs whole scenes in parallel instead
+    let every = (0.1 / scn.dt).round() as u64;
+    let mut clogged_for = 0.0;
+    while sc.world.time < max_time && !sc.world.particles.is_empty() {
+        sc.step();
+        if sc.world.time >= 0.0 && sc.world.steps % every == 0 {
+            let (t, d) = (sc.world.time, sc.log.discharged);
+            let a = sc.arch.as_mut().unwrap();
+            a.update(&sc.world.particles, t, d);
+            // A clog that has held for 5 s is permanent for this sweep: stop early.
+            if a.chain().is_some() {
+                clogged_for += 0.1;
+                if clogged_for > 5.0 {
+                    break;
+                }
+            } else {
+                clogged_for = 0.0;
+            }
+        }
+    }
+    let a = sc.arch.as_ref().unwrap();
+    ClogRun {
+        seed,
+        outlet,
+        arches: a.events.clone(),
+        discharged: sc.log.discharged,
+        t_end: sc.world.time,
+        clogged_at_end: a.chain().is_some(),
+    }
+}
+
+/// The clogging sweep over outlets and seeds, as markdown; runs two at a time.
+pub fn clogging(
+    outlets: &[Real],
+    seeds: &[u64],
+    n: usize,
+    max_time: Real,
+    progress: bool,
+) -> String {
+    let jobs: Vec<(Real, u64)> = outlets
+        .iter()
+        .flat_map(|&o| seeds.iter().map(move |&s| (o, s)))
+        .collect();
+    let runs: Vec<ClogRun> = {
+        use rayon::prelude::*;
+        jobs.par_iter()
+            .map(|&(o, s)| {
+                let r = clog_run(o, n, s, max_time, 15.0);
+                if progress {
+                    eprintln!(
+                        "  D = {o} m, seed {s}: {} arch(es), {} discharged, ended at {:.2} s{}",
+                        r.arches.len(),
+                        r.discharged,
+                        r.t_end,
+                        if r.clogged_at_end { " (clogged)" } else { "" }
+                    );
+                }
+                r
+            })
+            .collect()
+    };
+    let mut s = format!(
+        "# Clogging sweep (Fig. 7 silo: 15-degree hopper, 0.4 m wide, {n} beans of the paper's mix)\n\nProduced by `siloflow bench clogging`. Each run discharges until {max_time} s, until the silo empties, or until an arch has held for 5 s. An arch: a contact chain spanning the outlet while no bean left for 1 s and those near the outlet are at rest.\n\n| D (m) | D / d_mean | seed | arches (t_formed s -> t_broken s) | clogged at the end | discharged | end (s) |\n|---|---|---|---|---|---|---|\n"
+    );
+    for r in &runs {
+        let arches = if r.arches.is_empty() {
+            "none".to_string()
+        } else {
+            r.arches
+                .iter()
+                .map(|e| match e.t_broken {
+                    Some(b) => format!("{:.2} -> {:.2} ({} beans)", e.t_formed, b, e.n_particles),
+                    None => format!("{:.2} -> held ({} beans)", e.t_formed, e.n_particles),
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {} | {} | {} | {} | {:.2} |",
+            r.outlet,
+            r.outlet / 0.0068,
+            r.seed,
+            arches,
+            r.clogged_at_end,
+            r.discharged,
+            r.t_end
+        );
+    }
+    let _ = writeln!(s, "\n| D (m) | runs | clogged within {max_time} s | fraction | formation times of the first arch (s) |\n|---|---|---|---|---|");
+    for &o in outlets {
+        let rs: Vec<&ClogRun> = runs.iter().filter(|r| r.outlet == o).collect();
+        let clog = rs.iter().filter(|r| r.clogged_at_end).count();
+        let times: Vec<String> = rs
+            .iter()
+            .filter_map(|r| r.arches.first().map(|e| format!("{:.2}", e.t_formed)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {o} | {} | {clog} | {:.2} | {} |",
+            rs.len(),
+            clog as Real / rs.len() as Real,
+            if times.is_empty() {
+                "-".into()
+            } else {
+                times.join(", ")
+            }
+        );
+    }
+    s
+}

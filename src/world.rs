@@ -103,6 +103,10 @@ pub struct World {
     pub wall_forces: Vec<[WallForce; MAX_WALL_CONTACTS]>,
     /// A rebuild is due before the next force evaluation.
     pub needs_rebuild: bool,
+    /// Per particle slot, the walls it may touch before the next rebuild (bit w = wall w):
+    /// walls within r + skin at the last rebuild, plus every moving wall. Wall contacts are
+    /// evaluated only for these (most particles have none).
+    pub wall_mask: Vec<u64>,
     forces_valid: bool,
     two_step_started: bool,
     chunk_flags: Vec<bool>,
@@ -136,6 +140,7 @@ impl World {
             record_wall_forces: false,
             wall_forces: Vec::new(),
             needs_rebuild: true,
+            wall_mask: Vec::new(),
             forces_valid: false,
             two_step_started: false,
             chunk_flags: Vec::new(),
@@ -166,8 +171,36 @@ impl World {
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
         }
         self.chunk_flags.resize(chunk_count(n).max(1), false);
+        self.update_wall_mask();
         self.needs_rebuild = false;
         removed
+    }
+
+    /// Recomputes [`World::wall_mask`] (at rebuilds). With more than 64 walls every particle
+    /// checks every wall.
+    pub fn update_wall_mask(&mut self) {
+        let p = &self.particles;
+        let walls = &self.walls.list;
+        let reach = self.nl.skin;
+        self.wall_mask.clear();
+        if walls.len() > 64 {
+            self.wall_mask.resize(p.len(), u64::MAX);
+            return;
+        }
+        let moving: u64 = walls
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| w.vel != Vector::zeros())
+            .fold(0, |m, (i, _)| m | 1 << i);
+        for i in 0..p.len() {
+            let mut m = moving;
+            for (k, w) in walls.iter().enumerate() {
+                if w.closest(&p.pos[i]).dist < p.radius[i] + reach {
+                    m |= 1 << k;
+                }
+            }
+            self.wall_mask.push(m);
+        }
     }
 
     /// Advances the world by one time step `dt`. Returns the number of particles removed by
@@ -191,7 +224,7 @@ impl World {
     }
 
     /// Verlet first half over all particles, flagging a rebuild when one moved too far.
-    fn kick_drift(&mut self) {
+    pub fn kick_drift(&mut self) {
         let n = self.particles.len();
         self.chunk_flags.resize(chunk_count(n).max(1), false);
         let dt = self.dt;
@@ -253,7 +286,7 @@ impl World {
     }
 
     /// Contact force of every listed pair (paper eq. 4-10).
-    fn pair_forces(&mut self) {
+    pub fn pair_forces(&mut self) {
         let m = self.nl.len();
         let dt = self.dt;
         let law = self.pp;
@@ -304,8 +337,11 @@ impl World {
     }
 
     /// Gathers forces per particle, adds walls and gravity, and updates the state.
-    fn particle_loop(&mut self, update: bool) {
+    pub fn particle_loop(&mut self, update: bool) {
         let n = self.particles.len();
+        if self.wall_mask.len() != n {
+            self.update_wall_mask();
+        }
         self.chunk_flags.resize(chunk_count(n).max(1), false);
         let dt = self.dt;
         let g = self.gravity;
@@ -320,6 +356,7 @@ impl World {
         }
         let nl = &self.nl;
         let walls = &self.walls.list;
+        let wall_mask = &self.wall_mask;
         let p = &mut self.particles;
         let (radius, mass, im, ii, xb) = (
             &p.radius,
@@ -381,7 +418,17 @@ impl World {
                 let mut t = tsum * ri;
                 // Eq. 11-17: wall contacts.
                 let (wf_i, tw) = wall_contacts(
-                    walls, &law, &x[k], &v[k], om[k], ri, mass[i], &mut ws[k], dt, integ,
+                    walls,
+                    wall_mask[i],
+                    &law,
+                    &x[k],
+                    &v[k],
+                    om[k],
+                    ri,
+                    mass[i],
+                    &mut ws[k],
+                    dt,
+                    integ,
                 );
                 f += wf_i.0;
                 t += tw;
@@ -496,6 +543,10 @@ impl World {
             self.wall_forces
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
         }
+        // The masks of the saved state's last rebuild, from the positions at that build.
+        let pos = std::mem::replace(&mut self.particles.pos, self.particles.pos_at_build.clone());
+        self.update_wall_mask();
+        self.particles.pos = pos;
         Ok(())
     }
 
@@ -557,6 +608,7 @@ impl World {
 #[allow(clippy::too_many_arguments)]
 fn wall_contacts(
     walls: &[crate::walls::Wall],
+    mask: u64,
     law: &ContactLaw,
     x: &Vector,
     v: &Vector,
@@ -569,8 +621,17 @@ fn wall_contacts(
 ) -> ((Vector, [WallForce; MAX_WALL_CONTACTS]), AngVector) {
     let mut hits = [(0usize, None); MAX_WALL_CONTACTS];
     let mut nh = 0;
+    if mask == 0 {
+        if springs[0].wall != u32::MAX {
+            *springs = [WallSpring::NONE; MAX_WALL_CONTACTS];
+        }
+        return (
+            (Vector::zeros(), [WallForce::NONE; MAX_WALL_CONTACTS]),
+            ang_zero(),
+        );
+    }
     for (w, wall) in walls.iter().enumerate() {
-        if !wall.active {
+        if w < 64 && mask & (1 << w) == 0 || !wall.active {
             continue;
         }
         let h = wall.closest(x);
