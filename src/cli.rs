@@ -112,9 +112,12 @@ struct RunArgs {
     /// Save the final state (positions, velocities, spins, contact springs) to this file.
     #[arg(long)]
     save_state: Option<PathBuf>,
-    /// Settle the lattice fill again instead of reusing recordings/cache/.
+    /// Settle the lattice fill again instead of reusing the cache.
     #[arg(long)]
     no_cache: bool,
+    /// Where settled lattice fills are cached.
+    #[arg(long, default_value = "recordings/cache")]
+    cache_dir: PathBuf,
 }
 
 fn fail_scenario(e: ScenarioError) -> i32 {
@@ -304,7 +307,7 @@ fn run(scn: Scenario, args: RunArgs, out: &Path) -> i32 {
         let duration = args.duration;
         let start = driver::StartFrom {
             resume: args.resume.clone(),
-            cache_dir: (!args.no_cache).then(|| PathBuf::from("recordings/cache")),
+            cache_dir: (!args.no_cache).then(|| args.cache_dir.clone()),
             save_state: args.save_state.clone(),
         };
         std::thread::Builder::new()

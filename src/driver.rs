@@ -550,6 +550,24 @@ pub fn steady_flow_rate(
     Some((m, c, pts.first()?.t_s, pts.last()?.t_s))
 }
 
+/// Saves the settled fill to the cache once the scene reaches t = 0.
+fn save_cache(scene: &mut Scene, need: &mut Option<std::path::PathBuf>, scn: &Scenario) {
+    if need.is_none() || scene.world.time < -0.5 * scn.dt {
+        return;
+    }
+    let path = need.take().unwrap();
+    let saved = std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
+        .map_err(|e| e.to_string())
+        .and_then(|_| scene.save_state(&scn.name).write(&path));
+    match saved {
+        Ok(()) => scene.log.events.push((
+            scene.world.time,
+            format!("settled fill cached in {}", path.display()),
+        )),
+        Err(e) => eprintln!("warning: could not cache the settled fill: {e}"),
+    }
+}
+
 /// Where a run starts from, besides the scenario itself.
 #[derive(Clone, Debug, Default)]
 pub struct StartFrom {
@@ -656,7 +674,12 @@ pub fn run(
     }));
     let frame_every = ((1.0 / (scn.frame_rate * scn.dt)).round() as u64).max(1);
     let mut series = vec![DischargePoint {
-        t_s: scene.world.time.max(0.0),
+        // A cached fill starts within a step of t = 0.
+        t_s: if scene.world.time.abs() < scn.dt {
+            0.0
+        } else {
+            scene.world.time.max(0.0)
+        },
         count: scene.log.discharged,
         mass_kg: scene.log.discharged_mass,
     }];
@@ -717,16 +740,7 @@ pub fn run(
                 stop = Some(Stop::Interrupted);
                 break;
             }
-            if need_cache.is_some() && scene.world.time >= -0.5 * scn.dt {
-                let path = need_cache.take().unwrap();
-                let saved = std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
-                    .map_err(|e| e.to_string())
-                    .and_then(|_| scene.save_state(&scn.name).write(&path));
-                match saved {
-                    Ok(()) => scene.log.events.push((scene.world.time, format!("settled fill cached in {}", path.display()))),
-                    Err(e) => eprintln!("warning: could not cache the settled fill: {e}"),
-                }
-            }
+            save_cache(&mut scene, &mut need_cache, scn);
             particle_steps += scene.world.particles.len() as f64;
             scene.step();
             while sent_events < scene.log.events.len() {
@@ -769,6 +783,9 @@ pub fn run(
             }
         }
     });
+    if stop.is_none() {
+        save_cache(&mut scene, &mut need_cache, scn);
+    }
     let wall_time = start_time.elapsed().as_secs_f64();
     let (status, reason) = match &stop {
         None if empty => (

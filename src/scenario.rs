@@ -121,16 +121,28 @@ struct TimeSec {
     auto_stability_fraction: Option<Real>,
 }
 
-#[derive(Deserialize, Debug)]
-#[serde(untagged)]
+/// `dt_s`: seconds, or the word "auto"; anything else is reported with the key.
+#[derive(Debug)]
 enum DtSec {
     Value(Real),
     Word(String),
+    Other(String),
 }
 
 impl Default for DtSec {
     fn default() -> Self {
         DtSec::Value(0.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for DtSec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(match toml::Value::deserialize(d)? {
+            toml::Value::Float(f) => DtSec::Value(f),
+            toml::Value::Integer(i) => DtSec::Value(i as Real),
+            toml::Value::String(s) => DtSec::Word(s),
+            other => DtSec::Other(other.type_str().to_string()),
+        })
     }
 }
 
@@ -536,6 +548,12 @@ impl Scenario {
                     format!("\"{w}\": give a time step in seconds or \"auto\""),
                 ))
             }
+            DtSec::Other(t) => {
+                return Err(cx.err(
+                    "time.dt_s",
+                    format!("expected a time step in seconds or \"auto\", got a {t}"),
+                ))
+            }
             DtSec::Value(_) => {
                 if file.time.auto_steps_per_contact.is_some()
                     || file.time.auto_stability_fraction.is_some()
@@ -555,7 +573,7 @@ impl Scenario {
         }
         let dt = match file.time.dt_s {
             DtSec::Value(v) => cx.positive("time.dt_s", v)?,
-            DtSec::Word(_) => 1e-6, // replaced below once the contacts are known
+            _ => 1e-6, // "auto": replaced below once the contacts are known
         };
         let duration = cx.non_negative("time.duration_s", file.time.duration_s)?;
         let integrator = match &file.time.integrator {
@@ -921,8 +939,14 @@ impl Scenario {
                         MassModel::Sphere => mean_d,
                     },
                 };
-                let from =
-                    cx.non_negative("pressure.average_from_s", pr.average_from_s.unwrap_or(0.0))?;
+                // May be negative: the settling of a lattice fill runs before t = 0.
+                let from = pr.average_from_s.unwrap_or(0.0);
+                if !from.is_finite() {
+                    return Err(cx.err(
+                        "pressure.average_from_s",
+                        format!("must be a finite time (s), got {from}"),
+                    ));
+                }
                 let to = pr.average_to_s.unwrap_or(Real::MAX);
                 if to <= from {
                     return Err(cx.err(

@@ -144,9 +144,10 @@ pub fn beverloo_fit(pts: &[(Real, Real, Real, Real)]) -> (Real, Real, Real, Real
     (c, k, m, a / (na * g.sqrt()))
 }
 
-/// Janssen column: (depth below the surface m, wall normal force per length N/m) per segment of
-/// both side walls, the saturation value rho_b g W / (2 mu_w) in N/m, and the surface height.
-pub fn janssen() -> (Vec<(Real, Real)>, Real, Real) {
+/// Janssen column: (depth below the surface m, wall normal force per length N/m) per segment,
+/// averaged over both side walls; the saturation value rho_b g W / (2 mu_w) (N/m); the surface
+/// height (m); and rho_b g, the weight per unit area of the packing (N/m^2 per unit thickness).
+pub fn janssen() -> (Vec<(Real, Real)>, Real, Real, Real) {
     let width = 0.1;
     let src = format!(
         r#"
@@ -189,19 +190,22 @@ damping = {{ gamma_per_s = 139.62 }}
     let mbar = w.particles.mass.iter().sum::<Real>() / w.particles.len() as Real;
     let sat = na * mbar * 9.81 * width / (2.0 * w.pw.mu);
     let segs = sc.pressure.as_ref().unwrap().summary(w);
+    // Both side walls have the same segments: average them per depth.
+    let left: Vec<_> = segs.iter().filter(|s| s.wall == "left_wall").collect();
+    let right: Vec<_> = segs.iter().filter(|s| s.wall == "right_wall").collect();
     let mut prof = Vec::new();
-    for s in segs
-        .iter()
-        .filter(|s| s.wall == "left_wall" || s.wall == "right_wall")
-    {
-        let yc = 0.5 * (s.a_m[1] + s.b_m[1]);
+    for (l, r) in left.iter().zip(&right) {
+        let yc = 0.5 * (l.a_m[1] + l.b_m[1]);
         if yc < top {
             // thickness 1 m: the "pressure" is the force per wall length (N/m).
-            prof.push((top - yc, s.mean_normal_pressure_pa));
+            prof.push((
+                top - yc,
+                0.5 * (l.mean_normal_pressure_pa + r.mean_normal_pressure_pa),
+            ));
         }
     }
     prof.sort_by(|a, b| a.0.total_cmp(&b.0));
-    (prof, sat, top)
+    (prof, sat, top, na * mbar * 9.81)
 }
 
 /// Runs the validation and returns it as markdown.
@@ -238,7 +242,7 @@ pub fn validate(progress: bool) -> String {
     if progress {
         eprintln!("  Beverloo fit: C = {c:.3}, k = {k:.2}, exponent {m:.2}");
     }
-    let (prof, sat, top) = janssen();
+    let (prof, sat, top, rho_g) = janssen();
     let deep: Vec<Real> = prof
         .iter()
         .filter(|p| p.0 > 0.6 * top)
@@ -247,11 +251,18 @@ pub fn validate(progress: bool) -> String {
     let deep_mean = deep.iter().sum::<Real>() / deep.len().max(1) as Real;
     let _ = writeln!(
         s,
-        "## Janssen, tall column (0.1 m wide, 2,000 beans settled 1.2 s, fill height {top:.3} m)\n\nWall normal force per unit wall length, both side walls, averaged over the last 0.2 s of settling.\nSaturation predicted by Janssen (fully mobilised wall friction mu_w = 0.35): rho_b g W / (2 mu_w) = **{sat:.2} N/m**; measured mean below 60 % of the depth: **{deep_mean:.2} N/m** (ratio {:.2}).\n\n| depth (m) | wall normal force per length (N/m) |\n|---|---|",
+        "## Janssen, tall column (0.1 m wide, 2,000 beans settled 1.2 s, fill height {top:.3} m)\n\nWall normal force per unit wall length, mean of both side walls, averaged over the last 0.2 s of settling.\nSaturation predicted by Janssen (fully mobilised wall friction mu_w = 0.35): rho_b g W / (2 mu_w) = **{sat:.2} N/m**; measured mean below 60 % of the depth: **{deep_mean:.2} N/m** (ratio {:.2}). The last column is the apparent lateral pressure ratio p_w / (rho_b g z): a Janssen profile has it fall with depth, a hydrostatic-like one keeps it constant.\n\n| depth z (m) | wall normal force per length (N/m) | rho_b g z (N/m) | p_w / (rho_b g z) |\n|---|---|---|---|",
         deep_mean / sat
     );
-    for p in prof.iter().step_by(2) {
-        let _ = writeln!(s, "| {:.3} | {:.2} |", p.0, p.1);
+    for p in prof.iter().rev() {
+        let _ = writeln!(
+            s,
+            "| {:.3} | {:.2} | {:.2} | {:.2} |",
+            p.0,
+            p.1,
+            rho_g * p.0,
+            p.1 / (rho_g * p.0)
+        );
     }
     s
 }

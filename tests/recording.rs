@@ -27,6 +27,13 @@ classes = [{ diameter_m = 0.006, count = 60 }, { diameter_m = 0.0075, count = 60
 method = "lattice"
 settle_s = 0.05
 settle_damping = { restitution = 0.1 }
+[strata]
+layer_height_m = 0.02
+[pressure]
+segments = 10
+[view]
+force_network = true
+overlap_mark_ratio = 0.001
 [materials.particle_particle]
 damping = { restitution = 0.5 }
 [materials.particle_wall]
@@ -113,7 +120,7 @@ fn short_run_round_trip() {
         .arg(&scn)
         .arg("--out")
         .arg(&rrd)
-        .args(["--threads", "2"])
+        .args(["--threads", "2", "--no-cache"])
         .status()
         .unwrap();
     assert!(st.success());
@@ -157,6 +164,10 @@ fn short_run_round_trip() {
         "/plots/particles",
         "/plots/discharged",
         "/plots/max_overlap_ratio",
+        "/plots/arch_state",
+        "/silo/contacts",
+        "/pressure/left_hopper/normal/seg00",
+        "/pressure/right_wall/shear/seg09",
         "/events",
     ] {
         assert!(ents.contains_key(e), "recording lacks {e}: {r}");
@@ -176,6 +187,10 @@ fn short_run_round_trip() {
         "y must be logged negated: {r}"
     );
     assert_eq!(r["blueprints"], 1);
+    // The summary has the per-segment pressures of every wall but the gate.
+    let segs = s["wall_segments"].as_array().unwrap();
+    assert_eq!(segs.len(), 4 * 10);
+    assert!(s["bottom_wall_mean_normal_pressure_pa"].as_f64().unwrap() > 0.0);
 }
 
 #[test]
@@ -209,6 +224,7 @@ velocity_m_s = [-0.2, 0.0]
         .arg(&scn)
         .arg("--out")
         .arg(&rrd)
+        .arg("--no-cache")
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_secs(3));
@@ -244,6 +260,7 @@ fn blow_up_stops_with_the_cause_and_keeps_the_recording() {
         .arg(&scn)
         .arg("--out")
         .arg(&rrd)
+        .arg("--no-cache")
         .status()
         .unwrap();
     assert_eq!(st.code(), Some(3), "an unstable scenario must be refused");
@@ -253,7 +270,7 @@ fn blow_up_stops_with_the_cause_and_keeps_the_recording() {
         .arg(&scn)
         .arg("--out")
         .arg(&rrd)
-        .arg("--force")
+        .args(["--force", "--no-cache"])
         .status()
         .unwrap();
     assert_eq!(st.code(), Some(4));
@@ -300,4 +317,61 @@ fn check_reports_numbers_and_refuses_unstable() {
     let o = Command::new(bin()).arg("check").arg(&scn).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("silo.outlet_width_m"));
+}
+
+#[test]
+fn cached_fill_and_saved_state_continue_the_run_exactly() {
+    let dir = scratch("cache");
+    let scn = dir.join("tiny.toml");
+    // 0.15 s of discharge: beans reach the removal line after about 0.1 s.
+    std::fs::write(&scn, TINY.replace("duration_s = 0.05", "duration_s = 0.15")).unwrap();
+    let cache = dir.join("cache");
+    let run = |out: &str, extra: &[&str]| {
+        let rrd = dir.join(out);
+        let st = Command::new(bin())
+            .arg("run")
+            .arg(&scn)
+            .arg("--out")
+            .arg(&rrd)
+            .arg("--cache-dir")
+            .arg(&cache)
+            .args(extra)
+            .status()
+            .unwrap();
+        assert!(st.success());
+        summary(&rrd)
+    };
+    let first = run("a.rrd", &[]);
+    assert_eq!(first["started_from"], "scenario");
+    assert_eq!(
+        std::fs::read_dir(&cache).unwrap().count(),
+        1,
+        "the settled fill is cached"
+    );
+    let second = run("b.rrd", &[]);
+    assert!(
+        second["started_from"]
+            .as_str()
+            .unwrap()
+            .starts_with("cached settled fill"),
+        "{}",
+        second["started_from"]
+    );
+    // The same discharge from the cached state, to the particle.
+    assert!(first["discharged"].as_u64().unwrap() > 0);
+    assert_eq!(first["discharged"], second["discharged"]);
+    assert_eq!(first["discharge_series"], second["discharge_series"]);
+    assert_eq!(first["wall_segments"], second["wall_segments"]);
+    // Save mid-way, resume, and end where the uninterrupted run ended.
+    let state = dir.join("mid.state.json");
+    let st = state.to_str().unwrap();
+    let _half = run("c.rrd", &["--duration", "0.07", "--save-state", st]);
+    let resumed = run("d.rrd", &["--resume", st]);
+    assert!(resumed["started_from"]
+        .as_str()
+        .unwrap()
+        .starts_with("resumed"));
+    assert_eq!(resumed["discharged"], first["discharged"]);
+    assert_eq!(resumed["particles_final"], first["particles_final"]);
+    assert_eq!(resumed["wall_segments"], first["wall_segments"]);
 }

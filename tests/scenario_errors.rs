@@ -51,10 +51,32 @@ fn unknown_key_without_unit_is_named_with_its_line() {
 
 #[test]
 fn wrong_type_is_named() {
-    let e = err(&GOOD.replace("dt_s = 5e-6", "dt_s = \"small\""));
-    assert_eq!(e.line, Some(3), "{e}");
-    assert_eq!(e.key, "time.dt_s", "{e}");
+    let e = err(&GOOD.replace("outlet_width_m = 0.06", "outlet_width_m = \"wide\""));
+    assert_eq!(e.line, Some(10), "{e}");
+    assert_eq!(e.key, "silo.outlet_width_m", "{e}");
     assert!(e.message.contains("expected f64"), "{e}");
+    let e = err(&GOOD.replace("dt_s = 5e-6", "dt_s = \"small\""));
+    assert_eq!((e.key.as_str(), e.line), ("time.dt_s", Some(3)), "{e}");
+    assert!(e.message.contains("auto"), "{e}");
+    let e = err(&GOOD.replace("dt_s = 5e-6", "dt_s = true"));
+    assert_eq!(e.key, "time.dt_s", "{e}");
+    assert!(e.message.contains("boolean"), "{e}");
+}
+
+#[test]
+fn dt_auto_meets_the_accuracy_target_and_the_stability_limit() {
+    let s = Scenario::from_str(
+        &GOOD.replace(
+            "dt_s = 5e-6",
+            "dt_s = \"auto\"\nauto_steps_per_contact = 50",
+        ),
+        "t",
+    )
+    .unwrap();
+    let rep = siloflow::check::check(&s);
+    assert!(rep.is_stable());
+    assert!((s.dt - (rep.min_contact_time / 50.0).min(0.5 * rep.stable_dt.unwrap())).abs() < 1e-18);
+    assert!(rep.min_contact_time / s.dt >= 50.0 - 1e-9);
 }
 
 #[test]
