@@ -213,14 +213,20 @@ impl fmt::Display for CheckReport {
             )?;
         }
         match self.stable_dt {
-            Some(s) if self.dt <= s => writeln!(
-                f,
-                "STABLE: dt = {:.4e} s is {:.2} of the stable limit {:.4e} s; dt = t_c/{:.1} of the shortest contact (t_c/50 is the usual accuracy target)",
-                self.dt,
-                self.dt / s,
-                s,
-                self.min_contact_time / self.dt
-            ),
+            Some(s) if self.dt <= s => {
+                let accuracy = if self.min_contact_time.is_finite() {
+                    format!("dt = t_c/{:.1} of the shortest contact (t_c/50 is the usual accuracy target)", self.min_contact_time / self.dt)
+                } else {
+                    "every contact is over-damped (no rebound, no finite contact time)".to_string()
+                };
+                writeln!(
+                    f,
+                    "STABLE: dt = {:.4e} s is {:.2} of the stable limit {:.4e} s; {accuracy}",
+                    self.dt,
+                    self.dt / s,
+                    s
+                )
+            }
             Some(s) => writeln!(
                 f,
                 "UNSTABLE: dt = {:.4e} s exceeds the stable limit {:.4e} s of {} on these contacts; largest safe dt = {:.4e} s (or change the damping reading)",

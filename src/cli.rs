@@ -63,6 +63,9 @@ enum BenchCommand {
         /// Longest discharge per run (s).
         #[arg(long, default_value_t = 60.0)]
         max_time: f64,
+        /// Use this restitution for all contacts instead of the paper scenes' gamma reading.
+        #[arg(long)]
+        restitution: Option<f64>,
         /// Output file.
         #[arg(long, default_value = "clogging.md")]
         out: PathBuf,
@@ -135,7 +138,11 @@ pub fn main() -> i32 {
                 Err(e) => return fail_scenario(e),
             };
             eprintln!("siloflow: running the default scene (scenarios/default.toml, embedded)");
-            run(scn, RunArgs::default(), Path::new("recordings/default.rrd"))
+            let args = RunArgs {
+                cache_dir: PathBuf::from("recordings/cache"),
+                ..RunArgs::default()
+            };
+            run(scn, args, Path::new("recordings/default.rrd"))
         }
         Some(Command::Check { scenario }) => match Scenario::from_path(&scenario) {
             Err(e) => fail_scenario(e),
@@ -200,6 +207,7 @@ fn bench(what: BenchCommand) -> i32 {
             seeds,
             particles,
             max_time,
+            restitution,
             out,
         } => {
             let seeds: Vec<u64> = (1..=seeds).collect();
@@ -207,7 +215,8 @@ fn bench(what: BenchCommand) -> i32 {
                 "siloflow: clogging sweep, {} runs",
                 outlets.len() * seeds.len()
             );
-            let md = crate::validate::clogging(&outlets, &seeds, particles, max_time, true);
+            let md =
+                crate::validate::clogging(&outlets, &seeds, particles, max_time, restitution, true);
             match std::fs::write(&out, md) {
                 Ok(()) => {
                     eprintln!("wrote {}", out.display());

@@ -182,7 +182,7 @@ pub fn setup(scn: &Scenario) -> Scene {
                 let band = Band {
                     x0: c - 0.5 * inlet_width_m,
                     x1: c + 0.5 * inlet_width_m,
-                    y0: s.height - 4.0 * dmax,
+                    y0: s.height - 10.0 * dmax,
                     y1: s.height - 0.5 * dmax,
                 };
                 procs.push(Box::new(Inflow::new(

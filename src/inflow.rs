@@ -69,6 +69,7 @@ pub struct Inflow {
     next: usize,
     owed: Real,
     rng: Rng,
+    warned: bool,
 }
 
 impl Inflow {
@@ -102,6 +103,7 @@ impl Inflow {
             next: 0,
             owed: 0.0,
             rng,
+            warned: false,
         }
     }
 
@@ -164,6 +166,25 @@ impl Process for Inflow {
         if added {
             w.mark_changed();
         }
+        // The band cannot take the rate when the debt keeps growing: say so once.
+        let vmean = self
+            .mass_model
+            .volume(0.5 * self.classes.iter().map(|c| c.diameter).fold(0.0, Real::max));
+        if !self.warned && self.owed > 20.0 * vmean {
+            self.warned = true;
+            log.events.push((
+                w.time,
+                format!(
+                    "WARNING inflow falls behind the requested {:.1} ml/s (no free spot in the inlet band): widen particles.fill.inlet_width_m or raise inlet_speed_m_s",
+                    self.rate_m3_s * 1e6
+                ),
+            ));
+            eprintln!(
+                "warning: t = {:.3} s: the inflow falls behind the requested {:.1} ml/s: widen particles.fill.inlet_width_m or raise inlet_speed_m_s",
+                w.time,
+                self.rate_m3_s * 1e6
+            );
+        }
         if self.next == self.sequence.len() && added {
             log.events.push((
                 w.time,
@@ -172,12 +193,13 @@ impl Process for Inflow {
         }
     }
     fn save(&self) -> serde_json::Value {
-        serde_json::json!({ "next": self.next, "owed": self.owed, "rng": self.rng })
+        serde_json::json!({ "next": self.next, "owed": self.owed, "rng": self.rng, "warned": self.warned })
     }
     fn load(&mut self, v: &serde_json::Value) -> Result<(), String> {
         self.next = v["next"].as_u64().ok_or("inflow state")? as usize;
         self.owed = v["owed"].as_f64().ok_or("inflow state")?;
         self.rng = serde_json::from_value(v["rng"].clone()).map_err(|e| e.to_string())?;
+        self.warned = v["warned"].as_bool().unwrap_or(false);
         Ok(())
     }
 }

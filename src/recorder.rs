@@ -106,6 +106,7 @@ struct Logger {
     gate_drawn: bool,
     arch_drawn: bool,
     marks_drawn: bool,
+    pressure_named: bool,
     scene: Option<SceneInfo>,
 }
 
@@ -270,23 +271,33 @@ impl Logger {
     ) -> rerun::RecordingStreamResult<()> {
         set_sim_time(&self.rec, t);
         for w in walls {
-            for (i, (n, s)) in w.normal_pa.iter().zip(&w.shear_pa).enumerate() {
-                self.rec.log(
-                    format!("pressure/{}/normal/seg{i:02}", w.wall),
-                    &rerun::Scalars::single(*n as f64),
-                )?;
-                self.rec.log(
-                    format!("pressure/{}/shear/seg{i:02}", w.wall),
-                    &rerun::Scalars::single(*s as f64),
-                )?;
+            // One entity per wall and component, one series per segment (named segNN).
+            for (kind, vals) in [("normal", &w.normal_pa), ("shear", &w.shear_pa)] {
+                let path = format!("pressure/{}/{kind}", w.wall);
+                if !self.pressure_named {
+                    let names: Vec<String> =
+                        (0..vals.len()).map(|i| format!("seg{i:02}")).collect();
+                    self.rec
+                        .log_static(path.clone(), &rerun::SeriesLines::new().with_names(names))?;
+                }
+                self.rec
+                    .log(path, &rerun::Scalars::new(vals.iter().map(|&v| v as f64)))?;
             }
         }
+        self.pressure_named = true;
         Ok(())
     }
 }
 
 fn open(target: &Target) -> Result<rerun::RecordingStream, String> {
-    let builder = rerun::RecordingStreamBuilder::new("siloflow");
+    // Frames come a few per second of wall time: batch up to 5 s (or 8 MiB) per chunk, so a long
+    // recording is not made of one small chunk per entity per frame.
+    let batching = rerun::log::ChunkBatcherConfig {
+        flush_tick: std::time::Duration::from_secs(5),
+        flush_num_bytes: 8 * 1024 * 1024,
+        ..rerun::log::ChunkBatcherConfig::DEFAULT
+    };
+    let builder = rerun::RecordingStreamBuilder::new("siloflow").batcher_config(batching);
     let file_sink = |p: &PathBuf| {
         rerun::sink::FileSink::new(p).map_err(|e| format!("cannot write {}: {e}", p.display()))
     };
@@ -334,6 +345,7 @@ pub fn spawn(
                 gate_drawn: false,
                 arch_drawn: false,
                 marks_drawn: false,
+                pressure_named: false,
                 scene: None,
             };
             let mut report = RecorderReport::default();

@@ -287,7 +287,14 @@ pub struct ClogRun {
 /// The paper's Fig. 7 silo (15-degree hopper, 0.4 m wide) with `n` beans of the paper's mix,
 /// discharged through `outlet` until `max_time` (s) or until it empties; arches detected at
 /// 10 frames/s with the default detector (1 s without discharge, beans near the outlet at rest).
-pub fn clog_run(outlet: Real, n: usize, seed: u64, max_time: Real, angle: Real) -> ClogRun {
+pub fn clog_run(
+    outlet: Real,
+    n: usize,
+    seed: u64,
+    max_time: Real,
+    angle: Real,
+    restitution: Option<Real>,
+) -> ClogRun {
     let src = format!(
         r#"
 [time]
@@ -307,12 +314,18 @@ method = "lattice"
 settle_s = 0.6
 settle_damping = {{ restitution = 0.1 }}
 [materials.particle_particle]
-damping = {{ gamma_per_s = 130.48 }}
+damping = {{ {pp} }}
 [materials.particle_wall]
-damping = {{ gamma_per_s = 139.62 }}
+damping = {{ {pw} }}
 "#,
         a = n * 7 / 15,
-        b = n - n * 7 / 15
+        b = n - n * 7 / 15,
+        pp = restitution.map_or("gamma_per_s = 130.48".to_string(), |e| format!(
+            "restitution = {e}"
+        )),
+        pw = restitution.map_or("gamma_per_s = 139.62".to_string(), |e| format!(
+            "restitution = {e}"
+        )),
     );
     let scn = Scenario::from_str(&src, "clog").expect("valid");
     let mut sc = driver::setup(&scn);
@@ -353,6 +366,7 @@ pub fn clogging(
     seeds: &[u64],
     n: usize,
     max_time: Real,
+    restitution: Option<Real>,
     progress: bool,
 ) -> String {
     let jobs: Vec<(Real, u64)> = outlets
@@ -363,7 +377,7 @@ pub fn clogging(
         use rayon::prelude::*;
         jobs.par_iter()
             .map(|&(o, s)| {
-                let r = clog_run(o, n, s, max_time, 15.0);
+                let r = clog_run(o, n, s, max_time, 15.0, restitution);
                 if progress {
                     eprintln!(
                         "  D = {o} m, seed {s}: {} arch(es), {} discharged, ended at {:.2} s{}",
@@ -378,7 +392,8 @@ pub fn clogging(
             .collect()
     };
     let mut s = format!(
-        "# Clogging sweep (Fig. 7 silo: 15-degree hopper, 0.4 m wide, {n} beans of the paper's mix)\n\nProduced by `siloflow bench clogging`. Each run discharges until {max_time} s, until the silo empties, or until an arch has held for 5 s. An arch: a contact chain spanning the outlet while no bean left for 1 s and those near the outlet are at rest.\n\n| D (m) | D / d_mean | seed | arches (t_formed s -> t_broken s) | clogged at the end | discharged | end (s) |\n|---|---|---|---|---|---|---|\n"
+        "# Clogging sweep (Fig. 7 silo: 15-degree hopper, 0.4 m wide, {n} beans of the paper's mix; damping: {})\n\nProduced by `siloflow bench clogging`. Each run discharges until {max_time} s, until the silo empties, or until an arch has held for 5 s. An arch: a contact chain spanning the outlet while no bean left for 1 s and those near the outlet are at rest.\n\n| D (m) | D / d_mean | seed | arches (t_formed s -> t_broken s) | clogged at the end | discharged | end (s) |\n|---|---|---|---|---|---|---|\n",
+        restitution.map_or("Table 1 read as gamma (e ~ 0.99)".to_string(), |e| format!("restitution e = {e}"))
     );
     for r in &runs {
         let arches = if r.arches.is_empty() {

@@ -252,40 +252,9 @@ fn disk_slides_above_the_slip_angle() {
     assert!(slip > 0.1, "it should slip, slip ratio {slip}");
 }
 
-/// A particle pressed onto a floor by a strong gravity (so it never leaves the contact), started
-/// 5 um off its equilibrium (less than the static overlap, 12 um): returns the oscillation amplitude after `steps`, over the initial one.
+/// The pressed oscillator of `common::pressed` at dt = 2 us (w0 dt = 0.044).
 fn pressed_oscillator(integ: Integrator, damping: Damping, steps: usize) -> Real {
-    let l = law(damping, 0.0);
-    let r: Real = 0.003;
-    let m = 4.0 / 3.0 * PI * r.powi(3) * 1033.0;
-    let g = 3000.0;
-    let k = 2.8322e4;
-    let y_eq = r - m * g / k;
-    let mut w = world(
-        &[disk(r, (0.0, y_eq - 5e-6), (0.0, 0.0))],
-        vec![Wall::new(
-            "floor",
-            Vector::new(-1.0, 0.0),
-            Vector::new(1.0, 0.0),
-        )],
-        l,
-        l,
-        (0.0, -g),
-        2e-6, // w0 dt = 0.044 for this mass and k
-        integ,
-    );
-    let mut amp: Real = 0.0;
-    for s in 0..steps {
-        w.step();
-        let y = w.particles.pos[0].y;
-        if !y.is_finite() {
-            return Real::INFINITY;
-        }
-        if s + 200 >= steps {
-            amp = amp.max((y - y_eq).abs());
-        }
-    }
-    amp / 5e-6
+    pressed(integ, damping, 2e-6, steps)
 }
 
 #[test]

@@ -166,8 +166,8 @@ fn short_run_round_trip() {
         "/plots/max_overlap_ratio",
         "/plots/arch_state",
         "/silo/contacts",
-        "/pressure/left_hopper/normal/seg00",
-        "/pressure/right_wall/shear/seg09",
+        "/pressure/left_hopper/normal",
+        "/pressure/right_wall/shear",
         "/events",
     ] {
         assert!(ents.contains_key(e), "recording lacks {e}: {r}");

@@ -15,45 +15,6 @@ fn mass(r: Real) -> Real {
     4.0 / 3.0 * PI * r.powi(3) * 1033.0
 }
 
-/// A frictionless particle pressed on a floor by a strong gravity, 5 um off equilibrium.
-/// Returns the final amplitude ratio (infinite if it blew up).
-fn pressed(integ: Integrator, damping: Damping, dt: Real, steps: usize) -> Real {
-    let l = ContactLaw {
-        kn: 2.8322e4,
-        ks: 0.0,
-        mu: 0.0,
-        damping,
-    };
-    let r = 0.003;
-    let g = 3000.0;
-    let y_eq = r - mass(r) * g / l.kn;
-    let mut w = world(
-        &[disk(r, (0.0, y_eq - 5e-6), (0.0, 0.0))],
-        vec![Wall::new(
-            "floor",
-            Vector::new(-1.0, 0.0),
-            Vector::new(1.0, 0.0),
-        )],
-        l,
-        l,
-        (0.0, -g),
-        dt,
-        integ,
-    );
-    let mut amp: Real = 0.0;
-    for s in 0..steps {
-        w.step();
-        let y = w.particles.pos[0].y;
-        if !y.is_finite() || (y - y_eq).abs() > 1.0 {
-            return Real::INFINITY;
-        }
-        if s + 100 >= steps {
-            amp = amp.max((y - y_eq).abs());
-        }
-    }
-    amp / 5e-6
-}
-
 #[test]
 fn verlet_blows_up_where_the_predicted_limit_says() {
     let m = mass(0.003);
