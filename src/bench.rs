@@ -240,7 +240,7 @@ pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)>
     let frame_every = ((0.01 / dt) as u64).max(1);
     while sc.world.time < scn.duration {
         sc.step();
-        if sc.world.steps % frame_every == 0 {
+        if sc.world.steps.is_multiple_of(frame_every) {
             let ov = sc.world.max_overlap_ratio();
             if driver::guard(&sc.world, 0.5, ov).is_some()
                 || guard.check(&sc.world, &sc.log).is_some()

@@ -748,7 +748,7 @@ pub fn run(
                 let _ = tx.send(Message::Event { t, text, level: "INFO" });
                 sent_events += 1;
             }
-            if scene.world.steps % frame_every == 0 {
+            if scene.world.steps.is_multiple_of(frame_every) {
                 if scene.world.time >= 0.0 {
                     series.push(DischargePoint {
                         t_s: scene.world.time,
@@ -806,7 +806,7 @@ pub fn run(
             ("blown_up".to_string(), Some(r.clone()))
         }
     };
-    if scene.world.steps % frame_every != 0 && stop.is_none() {
+    if !scene.world.steps.is_multiple_of(frame_every) && stop.is_none() {
         let _ = send_frame(&mut scene, &mut frames);
     }
     let mut state_saved = None;

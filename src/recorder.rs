@@ -71,6 +71,9 @@ fn blueprint(scene: &SceneInfo) -> Blueprint {
             TimeSeriesView::new("max overlap / radius")
                 .with_origin("plots/max_overlap_ratio")
                 .into(),
+            TimeSeriesView::new("arch over the outlet (1 = arched)")
+                .with_origin("plots/arch_state")
+                .into(),
         ])
         .into(),
     ];

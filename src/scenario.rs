@@ -621,7 +621,7 @@ impl Scenario {
                     }
                 };
                 let a = s.hopper_angle_deg;
-                if !(a >= 0.0 && a < 90.0) {
+                if !(0.0..90.0).contains(&a) {
                     return Err(cx.err(
                         "silo.hopper_angle_deg",
                         format!("must be at least 0 (a flat bottom) and below 90 degrees, got {a}"),

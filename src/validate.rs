@@ -99,7 +99,7 @@ pub fn beverloo_point(outlet: Real, seed: u64) -> (Real, Real, Real, Real) {
             na = packing(&sc.world, (0.05, 0.25), (0.03, 0.12));
         }
         sc.step();
-        if sc.world.time > 0.3 && sc.world.steps % every == 0 {
+        if sc.world.time > 0.3 && sc.world.steps.is_multiple_of(every) {
             pts.push((sc.world.time, sc.log.discharged as Real));
         }
     }
@@ -334,7 +334,7 @@ damping = {{ {pw} }}
     let mut clogged_for = 0.0;
     while sc.world.time < max_time && !sc.world.particles.is_empty() {
         sc.step();
-        if sc.world.time >= 0.0 && sc.world.steps % every == 0 {
+        if sc.world.time >= 0.0 && sc.world.steps.is_multiple_of(every) {
             let (t, d) = (sc.world.time, sc.log.discharged);
             let a = sc.arch.as_mut().unwrap();
             a.update(&sc.world.particles, t, d);

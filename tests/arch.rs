@@ -154,7 +154,7 @@ damping = { restitution = 0.5 }
     let mut frames = 0;
     while sc.world.time < 0.4 {
         sc.step();
-        if sc.world.time >= 0.0 && sc.world.steps % frame_every == 0 {
+        if sc.world.time >= 0.0 && sc.world.steps.is_multiple_of(frame_every) {
             let (t, n) = (sc.world.time, sc.log.discharged);
             let a = sc.arch.as_mut().unwrap();
             assert_eq!(
