@@ -890,6 +890,7 @@ pub fn run(
         stop_reason: reason,
         started_from,
         state_saved,
+        neighbour_builds: w.nl.builds,
         frames,
         recording: None,
     })

@@ -80,6 +80,8 @@ pub struct Summary {
     pub started_from: String,
     /// Where the final state was saved, if asked.
     pub state_saved: Option<String>,
+    /// Neighbour-list rebuilds during the run (including any restored from a state).
+    pub neighbour_builds: u64,
     /// Output frames written.
     pub frames: u64,
     /// The recording, if one was written.
