@@ -41,6 +41,9 @@ pub struct RunLog {
     pub reinserted: usize,
     /// Steps on which an insertion found no free spot and waited.
     pub insert_retries: u64,
+    /// Particles that fell below the outlet while the gate was closed (they went through it).
+    #[serde(default)]
+    pub escaped: usize,
     /// Text events (time s, text).
     pub events: Vec<(Real, String)>,
 }
@@ -447,10 +450,12 @@ pub fn fill_cache_key(scn: &Scenario) -> String {
 
 /// Energy watch of the guard: with no particle added or removed and static walls, the total
 /// mechanical energy (kinetic + gravitational + elastic) of a dissipative system cannot grow.
-/// Growth beyond 5 % of the kinetic plus elastic energy on three frames in a row stops the run.
+/// Growth beyond 5 % of the kinetic plus elastic energy on three checks in a row, or a jump by
+/// more than half the previous kinetic plus elastic energy at once, stops the run.
 #[derive(Debug, Default)]
 pub struct EnergyGuard {
     last: Option<(Real, (usize, usize, usize, usize))>,
+    last_kinetic_elastic: Option<Real>,
     strikes: u32,
 }
 
@@ -470,6 +475,16 @@ impl EnergyGuard {
         let el = w.elastic_energy();
         let e = ke + el + w.potential_energy();
         let mut out = None;
+        if let (Some((e0, k0)), true) = (self.last, self.last_kinetic_elastic.is_some()) {
+            let kel0 = self.last_kinetic_elastic.unwrap_or(0.0);
+            if k0 == key && e - e0 > 0.5 * kel0 + 1e-9 {
+                return Some(format!(
+                    "step {}: the total energy jumped with no input, from {e0:.6e} J to {e:.6e} J (t = {:.6} s): the integrator is unstable at this dt",
+                    w.steps, w.time
+                ));
+            }
+        }
+        self.last_kinetic_elastic = Some(ke + el);
         if let Some((e0, k0)) = self.last {
             if k0 == key && e > e0 + 0.05 * (ke + el) + 1e-12 {
                 self.strikes += 1;
@@ -486,6 +501,29 @@ impl EnergyGuard {
         self.last = Some((e, key));
         out
     }
+}
+
+/// Beans that left a silo through a wall or the closed gate (a sign of tunnelling at too large
+/// a dt), if any.
+pub fn escape_check(scene: &Scene, scn: &Scenario) -> Option<String> {
+    let s = scn.silo.as_ref()?;
+    let p = &scene.world.particles;
+    for i in 0..p.len() {
+        let x = p.pos[i];
+        if x.x < -p.radius[i] || x.x > s.width + p.radius[i] || x.y > s.height + 1.0 {
+            return Some(format!(
+                "step {}: particle {} left the silo through a wall at ({:.4}, {:.4}) m (t = {:.6} s): the time step is too large for the contacts",
+                scene.world.steps, p.id[i], x.x, x.y, scene.world.time
+            ));
+        }
+    }
+    if scene.log.escaped > 0 {
+        return Some(format!(
+            "step {}: {} particle(s) went through the closed gate (t = {:.6} s): the time step is too large for the contacts",
+            scene.world.steps, scene.log.escaped, scene.world.time
+        ));
+    }
+    None
 }
 
 /// The guard: a non-finite state or an overlap beyond `max_ratio` of a radius stops the run.
@@ -695,6 +733,9 @@ pub fn run(
     let mut sent_events = scene.log.events.len();
     let mut empty = false;
     let mut energy = EnergyGuard::default();
+    // Between frames the guard looks every 200 steps (a blow-up can fly apart within a frame).
+    let guard_every = frame_every.min(200);
+    let mut guard_energy = EnergyGuard::default();
     let mut send_frame = |scene: &mut Scene, frames: &mut u64| -> Option<String> {
         if scene.world.time >= 0.0 {
             let (t, n) = (scene.world.time, scene.log.discharged);
@@ -721,7 +762,8 @@ pub fn run(
         }
         let f = frame(scene);
         let g = guard(&scene.world, opts.max_overlap_ratio, f.max_overlap_ratio)
-            .or_else(|| energy.check(&scene.world, &scene.log));
+            .or_else(|| energy.check(&scene.world, &scene.log))
+            .or_else(|| escape_check(scene, scn));
         let t = f.t;
         let _ = tx.send(Message::Frame(f));
         if let Some(pr) = scene.pressure.as_mut() {
@@ -747,6 +789,18 @@ pub fn run(
                 let (t, text) = scene.log.events[sent_events].clone();
                 let _ = tx.send(Message::Event { t, text, level: "INFO" });
                 sent_events += 1;
+            }
+            if scene.world.steps.is_multiple_of(guard_every)
+                && !scene.world.steps.is_multiple_of(frame_every)
+            {
+                let ov = scene.world.max_overlap_ratio();
+                if let Some(reason) = guard(&scene.world, opts.max_overlap_ratio, ov)
+                    .or_else(|| guard_energy.check(&scene.world, &scene.log))
+                    .or_else(|| escape_check(&scene, scn))
+                {
+                    stop = Some(Stop::BlowUp(reason));
+                    break;
+                }
             }
             if scene.world.steps.is_multiple_of(frame_every) {
                 if scene.world.time >= 0.0 {

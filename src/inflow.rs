@@ -296,9 +296,11 @@ impl Process for Outflow {
     fn after_step(&mut self, w: &mut World, log: &mut RunLog) {
         for i in 0..w.particles.len() {
             if w.particles.pos[i].y < self.y_remove && !w.particles.remove[i] {
-                if w.time >= 0.0 {
+                if w.time >= 0.0 && self.mode != DischargeMode::Closed {
                     log.discharged += 1;
                     log.discharged_mass += w.particles.mass[i];
+                } else {
+                    log.escaped += 1;
                 }
                 if self.mode == DischargeMode::Constant {
                     self.queue.push((
