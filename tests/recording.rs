@@ -277,8 +277,15 @@ fn blow_up_stops_with_the_cause_and_keeps_the_recording() {
     let s = summary(&rrd);
     assert_eq!(s["status"], "blown_up");
     let why = s["stop_reason"].as_str().unwrap();
+    let named = [
+        "overlap",
+        "non-finite",
+        "energy",
+        "left the silo",
+        "closed gate",
+    ];
     assert!(
-        why.contains("step") && (why.contains("overlap") || why.contains("non-finite")),
+        why.contains("step") && named.iter().any(|n| why.contains(n)),
         "{why}"
     );
     if python_rerun() {

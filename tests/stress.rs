@@ -182,3 +182,55 @@ fn long_undamped_run_keeps_its_energy() {
     }
     assert!(worst < 5e-3, "relative energy drift {worst}");
 }
+
+#[test]
+fn guard_stops_a_dense_pile_above_the_stable_dt_and_lets_it_run_below() {
+    let pile = |dt: Real| {
+        format!(
+            r#"
+[time]
+dt_s = {dt}
+duration_s = 0.1
+[silo]
+width_m = 0.1
+height_m = 0.3
+hopper_angle_deg = 30
+outlet_width_m = 0.03
+[particles]
+density_kg_m3 = 1033
+classes = [{{ diameter_m = 0.006, count = 150 }}, {{ diameter_m = 0.0075, count = 150 }}]
+[particles.fill]
+method = "lattice"
+settle_s = 0.3
+[discharge]
+mode = "closed"
+[materials.particle_particle]
+damping = {{ gamma_per_s = 130.48 }}
+[materials.particle_wall]
+damping = {{ gamma_per_s = 139.62 }}
+"#
+        )
+    };
+    let run = |dt: Real| {
+        let scn = siloflow::scenario::Scenario::from_str(&pile(dt), "pile").unwrap();
+        let stable = siloflow::check::check(&scn).stable_dt.unwrap();
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let opts = siloflow::driver::RunOptions {
+            duration: None,
+            threads: 1,
+            stop: &stop,
+            progress: false,
+            max_overlap_ratio: 0.5,
+        };
+        let s = siloflow::driver::run(&scn, &opts, &Default::default(), &tx).unwrap();
+        drop(rx);
+        (s.status, s.stop_reason, stable)
+    };
+    let (ok, _, stable) = run(2e-5);
+    assert_eq!(ok, "completed");
+    // Twice the predicted limit: the pile blows up and the guard must say so (it once ran to
+    // the end with beans tunnelling out through the walls).
+    let (bad, why, _) = run(2.0 * stable);
+    assert_eq!(bad, "blown_up", "{why:?}");
+}
