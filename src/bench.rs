@@ -9,7 +9,7 @@
 
 use crate::contact::damping::contact_time;
 use crate::contact::{ContactLaw, Damping};
-use crate::driver::{self, EnergyGuard};
+use crate::driver;
 use crate::integrator::Integrator;
 use crate::math::{Real, Vector, PI};
 use crate::particles::{MassModel, ParticleInit, Particles};
@@ -236,15 +236,13 @@ pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)>
     scn.integrator = integ;
     let mut sc = driver::setup(&scn);
     sc.world.parallel = false;
-    let mut guard = EnergyGuard::default();
+    let mut guard = driver::Guard::new(0.5);
     let frame_every = ((0.01 / dt) as u64).max(1);
     while sc.world.time < scn.duration {
         sc.step();
         if sc.world.steps.is_multiple_of(frame_every) {
             let ov = sc.world.max_overlap_ratio();
-            if driver::guard(&sc.world, 0.5, ov).is_some()
-                || guard.check(&sc.world, &sc.log).is_some()
-            {
+            if guard.check(&sc, &scn, ov).is_some() {
                 return None;
             }
         }

@@ -423,6 +423,11 @@ fn frame(sc: &Scene) -> Frame {
     }
 }
 
+/// Where the settled fill of a scenario is cached in `dir`.
+pub fn fill_cache_path(dir: &Path, scn: &Scenario) -> std::path::PathBuf {
+    dir.join(format!("{}-{}.state.json", scn.name, fill_cache_key(scn)))
+}
+
 /// A key for the settled fill of a scenario: everything that shapes the fill, hashed (FNV-1a).
 pub fn fill_cache_key(scn: &Scenario) -> String {
     let text = format!(
@@ -524,6 +529,31 @@ pub fn escape_check(scene: &Scene, scn: &Scenario) -> Option<String> {
         ));
     }
     None
+}
+
+/// The whole run guard: [`guard`], the [`EnergyGuard`] and [`escape_check`] together.
+#[derive(Debug)]
+pub struct Guard {
+    /// Largest overlap / radius accepted.
+    pub max_overlap_ratio: Real,
+    energy: EnergyGuard,
+}
+
+impl Guard {
+    /// A guard accepting overlaps up to `max_overlap_ratio` of a radius.
+    pub fn new(max_overlap_ratio: Real) -> Self {
+        Guard {
+            max_overlap_ratio,
+            energy: EnergyGuard::default(),
+        }
+    }
+
+    /// Checks the scene; `overlap` is its current largest overlap / radius.
+    pub fn check(&mut self, scene: &Scene, scn: &Scenario, overlap: Real) -> Option<String> {
+        guard(&scene.world, self.max_overlap_ratio, overlap)
+            .or_else(|| self.energy.check(&scene.world, &scene.log))
+            .or_else(|| escape_check(scene, scn))
+    }
 }
 
 /// The guard: a non-finite state or an overlap beyond `max_ratio` of a radius stops the run.
@@ -647,7 +677,7 @@ pub fn run(
         }),
     ) = (&start.cache_dir, &scn.fill)
     {
-        let path = dir.join(format!("{}-{}.state.json", scn.name, fill_cache_key(scn)));
+        let path = fill_cache_path(dir, scn);
         if path.exists() {
             match SavedState::read(&path).and_then(|s| scene.load_state(s)) {
                 Ok(()) => started_from = format!("cached settled fill {}", path.display()),
@@ -732,11 +762,11 @@ pub fn run(
     let mut last_progress = Instant::now();
     let mut sent_events = scene.log.events.len();
     let mut empty = false;
-    let mut energy = EnergyGuard::default();
-    // Between frames the guard looks every 200 steps (a blow-up can fly apart within a frame).
+    // One guard with one energy history, at every frame and every 200 steps between frames
+    // (a blow-up can fly apart within a frame).
+    let mut watch = Guard::new(opts.max_overlap_ratio);
     let guard_every = frame_every.min(200);
-    let mut guard_energy = EnergyGuard::default();
-    let mut send_frame = |scene: &mut Scene, frames: &mut u64| -> Option<String> {
+    let send_frame = |scene: &mut Scene, frames: &mut u64, watch: &mut Guard| -> Option<String> {
         if scene.world.time >= 0.0 {
             let (t, n) = (scene.world.time, scene.log.discharged);
             if let Some(a) = scene.arch.as_mut() {
@@ -761,9 +791,7 @@ pub fn run(
             }
         }
         let f = frame(scene);
-        let g = guard(&scene.world, opts.max_overlap_ratio, f.max_overlap_ratio)
-            .or_else(|| energy.check(&scene.world, &scene.log))
-            .or_else(|| escape_check(scene, scn));
+        let g = watch.check(scene, scn, f.max_overlap_ratio);
         let t = f.t;
         let _ = tx.send(Message::Frame(f));
         if let Some(pr) = scene.pressure.as_mut() {
@@ -773,7 +801,7 @@ pub fn run(
         *frames += 1;
         g
     };
-    if let Some(reason) = send_frame(&mut scene, &mut frames) {
+    if let Some(reason) = send_frame(&mut scene, &mut frames, &mut watch) {
         stop = Some(Stop::BlowUp(reason));
     }
     pool.install(|| {
@@ -794,10 +822,7 @@ pub fn run(
                 && !scene.world.steps.is_multiple_of(frame_every)
             {
                 let ov = scene.world.max_overlap_ratio();
-                if let Some(reason) = guard(&scene.world, opts.max_overlap_ratio, ov)
-                    .or_else(|| guard_energy.check(&scene.world, &scene.log))
-                    .or_else(|| escape_check(&scene, scn))
-                {
+                if let Some(reason) = watch.check(&scene, scn, ov) {
                     stop = Some(Stop::BlowUp(reason));
                     break;
                 }
@@ -810,7 +835,7 @@ pub fn run(
                         mass_kg: scene.log.discharged_mass,
                     });
                 }
-                if let Some(reason) = send_frame(&mut scene, &mut frames) {
+                if let Some(reason) = send_frame(&mut scene, &mut frames, &mut watch) {
                     stop = Some(Stop::BlowUp(reason));
                 }
             }
@@ -861,7 +886,7 @@ pub fn run(
         }
     };
     if !scene.world.steps.is_multiple_of(frame_every) && stop.is_none() {
-        let _ = send_frame(&mut scene, &mut frames);
+        let _ = send_frame(&mut scene, &mut frames, &mut watch);
     }
     let mut state_saved = None;
     if let Some(path) = &start.save_state {
@@ -954,8 +979,7 @@ pub fn run(
 /// one, else settled here (and cached). Used by the benchmarks.
 pub fn settled(scn: &Scenario, cache_dir: Option<&Path>) -> Scene {
     let mut sc = setup(scn);
-    let path =
-        cache_dir.map(|d| d.join(format!("{}-{}.state.json", scn.name, fill_cache_key(scn))));
+    let path = cache_dir.map(|d| fill_cache_path(d, scn));
     if let Some(p) = path.as_ref().filter(|p| p.exists()) {
         if SavedState::read(p).and_then(|s| sc.load_state(s)).is_ok() {
             return sc;

@@ -473,6 +473,22 @@ impl World {
         }
     }
 
+    /// The active walls particle `i` may touch: those of its [`World::wall_mask`] when the mask
+    /// is current, else all of them.
+    fn walls_near(&self, i: usize) -> impl Iterator<Item = &crate::walls::Wall> {
+        let mask = if self.wall_mask.len() == self.particles.len() {
+            self.wall_mask[i]
+        } else {
+            u64::MAX
+        };
+        self.walls
+            .list
+            .iter()
+            .enumerate()
+            .filter(move |(k, w)| w.active && (*k >= 64 || mask & (1 << k) != 0))
+            .map(|(_, w)| w)
+    }
+
     /// Largest overlap divided by the smaller radius, over pairs and wall contacts.
     pub fn max_overlap_ratio(&self) -> Real {
         let p = &self.particles;
@@ -488,7 +504,7 @@ impl World {
             }
         }
         for i in 0..p.len() {
-            for w in self.walls.list.iter().filter(|w| w.active) {
+            for w in self.walls_near(i) {
                 let h = w.closest(&p.pos[i]);
                 if h.dist < p.radius[i] {
                     worst = worst.max((p.radius[i] - h.dist) / p.radius[i]);
@@ -566,7 +582,7 @@ impl World {
             }
         }
         for i in 0..p.len() {
-            for w in self.walls.list.iter().filter(|w| w.active) {
+            for w in self.walls_near(i) {
                 let h = w.closest(&p.pos[i]);
                 if h.dist < p.radius[i] {
                     let ov = p.radius[i] - h.dist;
