@@ -75,7 +75,7 @@ fn small_world(
         w.push(wall);
     }
     let mut world = World::new(p, w, pp, pw, g, dt, integ, 0.001);
-    world.parallel = false;
+    world.set_threads(1);
     world
 }
 
@@ -235,7 +235,7 @@ pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)>
     let mut scn = Scenario::from_str(&src, "wp").ok()?;
     scn.integrator = integ;
     let mut sc = driver::setup(&scn);
-    sc.world.parallel = false;
+    sc.world.set_threads(1);
     let mut guard = driver::Guard::new(0.5);
     let frame_every = ((0.01 / dt) as u64).max(1);
     while sc.world.time < scn.duration {
@@ -447,13 +447,9 @@ pub struct KernelTiming {
 /// (binning + pair list), the pair contact loop, the particle loop (gather, wall contacts,
 /// integration) and the Verlet kick-drift, each repeated `reps` times.
 pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("pool");
     let mut sc = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
-    sc.world.parallel = threads > 1;
-    pool.install(|| {
+    sc.world.set_threads(threads);
+    {
         let w = &mut sc.world;
         w.rebuild();
         let n = w.particles.len();
@@ -486,8 +482,8 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
         time("Verlet kick-drift", n, "particles", &mut || w.kick_drift());
         w.particles = saved;
         let mut s2 = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
-        s2.world.parallel = threads > 1;
+        s2.world.set_threads(threads);
         time("whole step (scene)", n, "particles", &mut || s2.step());
         out
-    })
+    }
 }

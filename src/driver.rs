@@ -320,7 +320,7 @@ impl Scene {
 }
 
 /// Version tag of saved states.
-pub const STATE_FORMAT: &str = "siloflow-state-1";
+pub const STATE_FORMAT: &str = "siloflow-state-2";
 
 /// A saved run: world, process states, counters and pressure averages. JSON keeps every f64
 /// exactly (shortest round-trip digits), so a resumed run continues bitwise.
@@ -447,6 +447,11 @@ pub fn fill_cache_key(scn: &Scenario) -> String {
     );
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    // The state format is in the key: a new format (or engine) settles afresh.
+    for b in STATE_FORMAT.bytes() {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
@@ -691,11 +696,7 @@ pub fn run(
             need_cache = Some(path);
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads.max(1))
-        .build()
-        .expect("thread pool");
-    scene.world.parallel = opts.threads > 1;
+    scene.world.set_threads(opts.threads);
     let duration = opts.duration.unwrap_or(scn.duration);
     let settle = match &scn.fill {
         Some(Fill {
@@ -804,7 +805,7 @@ pub fn run(
     if let Some(reason) = send_frame(&mut scene, &mut frames, &mut watch) {
         stop = Some(Stop::BlowUp(reason));
     }
-    pool.install(|| {
+    {
         while stop.is_none() && scene.world.steps < total_steps {
             if opts.stop.load(Ordering::Relaxed) {
                 stop = Some(Stop::Interrupted);
@@ -815,7 +816,11 @@ pub fn run(
             scene.step();
             while sent_events < scene.log.events.len() {
                 let (t, text) = scene.log.events[sent_events].clone();
-                let _ = tx.send(Message::Event { t, text, level: "INFO" });
+                let _ = tx.send(Message::Event {
+                    t,
+                    text,
+                    level: "INFO",
+                });
                 sent_events += 1;
             }
             if scene.world.steps.is_multiple_of(guard_every)
@@ -839,7 +844,10 @@ pub fn run(
                     stop = Some(Stop::BlowUp(reason));
                 }
             }
-            if scene.world.particles.is_empty() && scene.log.discharged > 0 && scn.discharge == DischargeMode::Varied {
+            if scene.world.particles.is_empty()
+                && scene.log.discharged > 0
+                && scn.discharge == DischargeMode::Varied
+            {
                 empty = true;
                 break;
             }
@@ -861,7 +869,7 @@ pub fn run(
                 );
             }
         }
-    });
+    }
     if stop.is_none() {
         save_cache(&mut scene, &mut need_cache, scn);
     }

@@ -7,7 +7,7 @@
 //! carries its tangential spring (m), so contact history lives here; it is handed from the old
 //! list to the new one by the particles' ids, so it survives rebuilds and compaction.
 
-use crate::math::{Real, Vector};
+use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector};
 use crate::particles::Particles;
 
 const NONE: u32 = u32::MAX;
@@ -24,11 +24,9 @@ pub struct NeighbourList {
     /// Second particle (slot) of each pair, always greater than the first.
     pub second: Vec<u32>,
     /// Tangential spring of each pair (m), the accumulated delta_s of eq. 10.
-    pub spring: Vec<Vector>,
+    pub spring: Vec<Tangent>,
     /// Force on the first particle from the last evaluation (N).
     pub force: Vec<Vector>,
-    /// Torque per unit radius from the last evaluation (N): particle k gets `R_k * tq`.
-    pub tq: Vec<crate::math::AngVector>,
     /// `rev_start[j]..rev_start[j + 1]` indexes `rev_pair`: pairs whose second particle is j.
     pub rev_start: Vec<u32>,
     /// Pair indices grouped by their second particle.
@@ -43,7 +41,7 @@ pub struct NeighbourList {
     // --- history of the previous list, keyed by particle id ---
     old_start: Vec<u32>,
     old_partner: Vec<u32>,
-    old_spring: Vec<Vector>,
+    old_spring: Vec<Tangent>,
     old_slot_of_id: Vec<u32>,
     slot_of_id: Vec<u32>,
 }
@@ -79,7 +77,7 @@ impl NeighbourList {
                 self.old_start.push(self.old_partner.len() as u32);
                 for k in self.start[i] as usize..self.start[i + 1] as usize {
                     let s = self.spring[k];
-                    if s != Vector::zeros() {
+                    if s != tangent_zero() {
                         self.old_partner.push(p.id[self.second[k] as usize]);
                         self.old_spring.push(s);
                     }
@@ -98,7 +96,7 @@ impl NeighbourList {
         }
     }
 
-    fn old_spring_of(&self, id_a: u32, id_b: u32) -> Option<Vector> {
+    fn old_spring_of(&self, id_a: u32, id_b: u32) -> Option<Tangent> {
         let slot = *self.old_slot_of_id.get(id_a as usize)?;
         if slot == NONE || slot as usize + 1 >= self.old_start.len() {
             return None;
@@ -232,8 +230,8 @@ impl NeighbourList {
             let (a, b) = (p.id[self.first[k] as usize], p.id[self.second[k] as usize]);
             let s = self
                 .old_spring_of(a, b)
-                .or_else(|| self.old_spring_of(b, a).map(|s| -s))
-                .unwrap_or_else(Vector::zeros);
+                .or_else(|| self.old_spring_of(b, a).map(tangent_reversed))
+                .unwrap_or_else(tangent_zero);
             self.spring.push(s);
         }
         self.finish_build(p);
@@ -244,8 +242,6 @@ impl NeighbourList {
         let m = self.first.len();
         self.force.clear();
         self.force.resize(m, Vector::zeros());
-        self.tq.clear();
-        self.tq.resize(m, crate::math::ang_zero());
         // Reverse index: pairs grouped by second particle, in increasing pair order.
         self.rev_start.clear();
         self.rev_start.resize(n + 1, 0);
@@ -287,7 +283,7 @@ pub struct NeighbourState {
     /// Second particles.
     pub second: Vec<u32>,
     /// Tangential springs (m).
-    pub spring: Vec<Vector>,
+    pub spring: Vec<Tangent>,
     /// Builds so far.
     pub builds: u64,
 }

@@ -294,6 +294,9 @@ impl Process for Outflow {
     }
 
     fn after_step(&mut self, w: &mut World, log: &mut RunLog) {
+        if w.lowest_y() >= self.y_remove {
+            return; // nobody is low enough: skip the scan
+        }
         for i in 0..w.particles.len() {
             if w.particles.pos[i].y < self.y_remove && !w.particles.remove[i] {
                 if w.time >= 0.0 && self.mode != DischargeMode::Closed {

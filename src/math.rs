@@ -54,6 +54,72 @@ mod dim {
 
     /// Number of components of an angular vector.
     pub const ANG_DIM: usize = 1;
+
+    /// A tangential contact spring (m) or force (N): in 2-D a signed length along the contact
+    /// tangent `t = perp(n) = (-n_y, n_x)`, so the spring turns with the contact for free.
+    pub type Tangent = Real;
+
+    /// The zero tangent, as a constant.
+    pub const TANGENT_ZERO: Tangent = 0.0;
+
+    /// The zero tangent.
+    #[inline(always)]
+    pub fn tangent_zero() -> Tangent {
+        0.0
+    }
+
+    /// Tangential part of `v` for the contact normal `n` (unit): `v . perp(n)`.
+    #[inline(always)]
+    pub fn tangent_of(v: &Vector, n: &Vector) -> Tangent {
+        n.x * v.y - n.y * v.x
+    }
+
+    /// The stored spring turned into the current tangent plane, its length kept. In 2-D the
+    /// scalar already follows the contact, so this is the identity.
+    #[inline(always)]
+    pub fn tangent_rotate(s: Tangent, _n: &Vector) -> Tangent {
+        s
+    }
+
+    /// The tangent as a vector for the normal `n` (unit).
+    #[inline(always)]
+    pub fn tangent_vector(s: Tangent, n: &Vector) -> Vector {
+        Vector::new(-n.y * s, n.x * s)
+    }
+
+    /// Squared length of a tangent.
+    #[inline(always)]
+    pub fn tangent_norm_squared(s: Tangent) -> Real {
+        s * s
+    }
+
+    /// The same tangent seen from the other body (normal `-n`): in 2-D both the vector and the
+    /// tangent direction flip, so the scalar is unchanged.
+    #[inline(always)]
+    pub fn tangent_reversed(s: Tangent) -> Tangent {
+        s
+    }
+
+    /// The tangent capped at length `cap` (>= 0), and whether the cap applied. Written as
+    /// selects, so that loops over contacts vectorise.
+    #[inline(always)]
+    pub fn tangent_cap(ft: Tangent, cap: Real) -> (Tangent, bool) {
+        let c = if ft > cap {
+            cap
+        } else if ft < -cap {
+            -cap
+        } else {
+            ft
+        };
+        (c, ft.abs() > cap)
+    }
+
+    /// Torque per unit lever length, `(-n) x f_t`, of a tangential force `ft` applied at the
+    /// contact point `-n R` of the body (multiply by R).
+    #[inline(always)]
+    pub fn tangent_torque(ft: Tangent, _n: &Vector) -> AngVector {
+        -ft
+    }
 }
 
 #[cfg(feature = "dim3")]
@@ -102,6 +168,76 @@ mod dim {
 
     /// Number of components of an angular vector.
     pub const ANG_DIM: usize = 3;
+
+    /// A tangential contact spring (m) or force (N): a vector in the tangent plane.
+    pub type Tangent = Vector;
+
+    /// The zero tangent, as a constant.
+    pub const TANGENT_ZERO: Tangent = Vector::new(0.0, 0.0, 0.0);
+
+    /// The zero tangent.
+    #[inline(always)]
+    pub fn tangent_zero() -> Tangent {
+        Vector::zeros()
+    }
+
+    /// Tangential part of `v` for the contact normal `n` (unit): `v - n (v . n)`.
+    #[inline(always)]
+    pub fn tangent_of(v: &Vector, n: &Vector) -> Tangent {
+        v - n * v.dot(n)
+    }
+
+    /// The stored spring projected into the current tangent plane, its length kept
+    /// (LAMMPS gran/hooke/history).
+    #[inline(always)]
+    pub fn tangent_rotate(s: Tangent, n: &Vector) -> Tangent {
+        let len2 = s.norm_squared();
+        if len2 == 0.0 {
+            return s;
+        }
+        let proj = s - n * s.dot(n);
+        let p2 = proj.norm_squared();
+        if p2 > 0.0 {
+            proj * (len2 / p2).sqrt()
+        } else {
+            Vector::zeros()
+        }
+    }
+
+    /// The tangent as a vector.
+    #[inline(always)]
+    pub fn tangent_vector(s: Tangent, _n: &Vector) -> Vector {
+        s
+    }
+
+    /// Squared length of a tangent.
+    #[inline(always)]
+    pub fn tangent_norm_squared(s: Tangent) -> Real {
+        s.norm_squared()
+    }
+
+    /// The same tangent seen from the other body: the vector flips.
+    #[inline(always)]
+    pub fn tangent_reversed(s: Tangent) -> Tangent {
+        -s
+    }
+
+    /// The tangent capped at length `cap` (>= 0), and whether the cap applied.
+    #[inline(always)]
+    pub fn tangent_cap(ft: Tangent, cap: Real) -> (Tangent, bool) {
+        let f2 = ft.norm_squared();
+        if f2 > cap * cap {
+            (ft * (cap / f2.sqrt()), true)
+        } else {
+            (ft, false)
+        }
+    }
+
+    /// Torque per unit lever length, `(-n) x f_t`.
+    #[inline(always)]
+    pub fn tangent_torque(ft: Tangent, n: &Vector) -> AngVector {
+        (-n).cross(&ft)
+    }
 }
 
 pub use dim::*;

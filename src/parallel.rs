@@ -1,44 +1,276 @@
 //! The one place where loops go parallel.
 //!
-//! Every parallel loop of the step splits an index range into fixed chunks whose boundaries
-//! depend only on the length, never on the thread count; each chunk writes only its own
-//! elements. Results are therefore bitwise identical on any number of threads, and no lock is
-//! taken. [`SharedMut`] hands each chunk a mutable view of its own sub-range of an array.
+//! A step of 7,500 particles takes a few tens of microseconds, about what it costs to wake a
+//! sleeping thread pool, so the step does not fork and join a pool per loop. A [`Team`] keeps
+//! its helper threads alive across steps instead: they live on a rayon pool of their own and
+//! spin (then yield, then park) on an epoch counter between jobs; [`Team::for_each_chunk`]
+//! hands them one loop and returns when every chunk is done. No lock is taken and nothing is
+//! allocated per loop.
+//!
+//! Every parallel loop of the step writes only per-element results (plus per-chunk "any"
+//! flags), so results are bitwise identical on any number of threads and for any chunk size.
+//! [`SharedMut`] hands each chunk a mutable view of its own sub-range of an array.
 
-use rayon::prelude::*;
+use std::cell::UnsafeCell;
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
 
 /// Elements per chunk of a parallel loop.
 pub const CHUNK: usize = 512;
 
-/// Runs `f` on consecutive fixed-size chunks of `0..n`, in parallel when `parallel` is set.
-#[inline]
-pub fn for_each_chunk<F>(n: usize, parallel: bool, f: F)
-where
-    F: Fn(usize, Range<usize>) + Sync + Send,
-{
-    let chunks = n.div_ceil(CHUNK);
-    if parallel && chunks > 1 {
-        (0..chunks)
-            .into_par_iter()
-            .for_each(|c| f(c, c * CHUNK..((c + 1) * CHUNK).min(n)));
-    } else {
-        for c in 0..chunks {
-            f(c, c * CHUNK..((c + 1) * CHUNK).min(n));
-        }
-    }
-}
-
-/// Number of chunks `for_each_chunk` makes of `n` elements.
+/// Number of chunks [`Team::for_each_chunk`] makes of `n` elements.
 pub fn chunk_count(n: usize) -> usize {
     n.div_ceil(CHUNK)
 }
 
+/// How long an idle helper spins before it yields, and yields before it parks.
+const SPIN: Duration = Duration::from_micros(300);
+const YIELD: Duration = Duration::from_millis(5);
+
+type Job = *const (dyn Fn(usize) + Sync + 'static);
+
+struct Shared {
+    /// Bumped once per job; helpers run the job when they see a new value.
+    epoch: AtomicU64,
+    /// Helpers that finished the current job.
+    done: AtomicUsize,
+    /// The current job; written only while no helper is running one.
+    job: UnsafeCell<Option<Job>>,
+    /// A job is being run (guards against two callers sharing one team at once).
+    busy: AtomicBool,
+    quit: AtomicBool,
+    panicked: AtomicBool,
+    /// Per helper: it is parked (or about to park) and must be unparked.
+    sleeping: Vec<AtomicBool>,
+    threads: Vec<OnceLock<std::thread::Thread>>,
+}
+
+// SAFETY: `job` is written by the caller of `run` only while `busy` is held and no helper is
+// inside a job (all counted in `done`), and read by helpers only after they observed the epoch
+// bump that published it (Release/Acquire).
+unsafe impl Sync for Shared {}
+unsafe impl Send for Shared {}
+
+/// Threads that live across steps and run the step's loops together with the caller.
+pub struct Team {
+    shared: Arc<Shared>,
+    size: usize,
+    _pool: Option<rayon::ThreadPool>,
+}
+
+impl std::fmt::Debug for Team {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Team({} threads)", self.size)
+    }
+}
+
+impl Team {
+    /// A team of `threads` threads: the caller plus `threads - 1` helpers (none for 1).
+    pub fn new(threads: usize) -> Self {
+        let size = threads.max(1);
+        let helpers = size - 1;
+        let shared = Arc::new(Shared {
+            epoch: AtomicU64::new(0),
+            done: AtomicUsize::new(0),
+            job: UnsafeCell::new(None),
+            busy: AtomicBool::new(false),
+            quit: AtomicBool::new(false),
+            panicked: AtomicBool::new(false),
+            sleeping: (0..helpers).map(|_| AtomicBool::new(false)).collect(),
+            threads: (0..helpers).map(|_| OnceLock::new()).collect(),
+        });
+        let pool = if helpers > 0 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(helpers)
+                .thread_name(|i| format!("siloflow-team-{}", i + 1))
+                .build()
+                .expect("could not start the team's threads");
+            for h in 0..helpers {
+                let s = shared.clone();
+                pool.spawn(move || helper(s, h));
+            }
+            // Wait until every helper has registered its thread handle (for unparking).
+            while shared.threads.iter().any(|t| t.get().is_none()) {
+                std::thread::yield_now();
+            }
+            Some(pool)
+        } else {
+            None
+        };
+        Team {
+            shared,
+            size,
+            _pool: pool,
+        }
+    }
+
+    /// Threads in the team, the caller included.
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// Runs `f(thread)` once on every thread of the team (the caller is thread 0) and returns
+    /// when all are done. If the team is already busy (another caller), runs every part on the
+    /// caller in turn.
+    pub fn run(&self, f: &(dyn Fn(usize) + Sync)) {
+        let s = &*self.shared;
+        if self.size == 1
+            || s.busy
+                .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+                .is_err()
+        {
+            for t in 0..self.size {
+                f(t);
+            }
+            return;
+        }
+        // SAFETY: the lifetime is erased only for the duration of this call: we wait below
+        // until every helper has finished with the job before returning (also on panic).
+        let job: Job = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(f) };
+        s.done.store(0, Ordering::Relaxed);
+        unsafe { *s.job.get() = Some(job) };
+        s.epoch.fetch_add(1, Ordering::SeqCst);
+        for (h, sl) in s.sleeping.iter().enumerate() {
+            if sl.load(Ordering::SeqCst) {
+                if let Some(t) = s.threads[h].get() {
+                    t.unpark();
+                }
+            }
+        }
+        let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(0)));
+        let helpers = self.size - 1;
+        let t0 = Instant::now();
+        let mut spins = 0u32;
+        while s.done.load(Ordering::Acquire) < helpers {
+            spins += 1;
+            if spins < 4096 || t0.elapsed() < SPIN {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        unsafe { *s.job.get() = None };
+        let helper_panicked = s.panicked.swap(false, Ordering::Relaxed);
+        s.busy.store(false, Ordering::Release);
+        if let Err(p) = mine {
+            std::panic::resume_unwind(p);
+        }
+        if helper_panicked {
+            panic!("a team thread panicked in a parallel loop");
+        }
+    }
+
+    /// Runs `f(chunk, range)` on the consecutive chunks of `0..n` ([`CHUNK`] elements each),
+    /// shared out among the team's threads as they come free. `f` must write only to its own
+    /// chunk's elements (see [`SharedMut`]).
+    #[inline]
+    pub fn for_each_chunk<F>(&self, n: usize, f: F)
+    where
+        F: Fn(usize, Range<usize>) + Sync,
+    {
+        let chunks = n.div_ceil(CHUNK);
+        if self.size == 1 || chunks < 2 {
+            for c in 0..chunks {
+                f(c, c * CHUNK..((c + 1) * CHUNK).min(n));
+            }
+            return;
+        }
+        let next = AtomicUsize::new(0);
+        self.run(&|_| loop {
+            let c = next.fetch_add(1, Ordering::Relaxed);
+            if c >= chunks {
+                break;
+            }
+            f(c, c * CHUNK..((c + 1) * CHUNK).min(n));
+        });
+    }
+}
+
+impl Team {
+    /// Runs `f(index)` for every index in `0..count`, shared out among the team's threads.
+    pub fn for_each_index<F>(&self, count: usize, f: F)
+    where
+        F: Fn(usize) + Sync,
+    {
+        if self.size == 1 || count < 2 {
+            (0..count).for_each(f);
+            return;
+        }
+        let next = AtomicUsize::new(0);
+        self.run(&|_| loop {
+            let c = next.fetch_add(1, Ordering::Relaxed);
+            if c >= count {
+                break;
+            }
+            f(c);
+        });
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        let s = &*self.shared;
+        s.quit.store(true, Ordering::SeqCst);
+        for t in s.threads.iter().filter_map(|t| t.get()) {
+            t.unpark();
+        }
+    }
+}
+
+/// A helper's life: wait for a new epoch (spin, then yield, then park), run the job, report.
+fn helper(s: Arc<Shared>, h: usize) {
+    let _ = s.threads[h].set(std::thread::current());
+    let tid = h + 1;
+    // Epoch 0 is the one before the first job: no job runs before every helper registered.
+    let mut seen = 0;
+    loop {
+        let t0 = Instant::now();
+        let mut spins = 0u32;
+        loop {
+            let e = s.epoch.load(Ordering::Acquire);
+            if e != seen {
+                seen = e;
+                break;
+            }
+            if s.quit.load(Ordering::Relaxed) {
+                return;
+            }
+            spins = spins.wrapping_add(1);
+            if spins < 4096 {
+                std::hint::spin_loop();
+                continue;
+            }
+            let idle = t0.elapsed();
+            if idle < SPIN {
+                std::hint::spin_loop();
+            } else if idle < YIELD {
+                std::thread::yield_now();
+            } else {
+                s.sleeping[h].store(true, Ordering::SeqCst);
+                if s.epoch.load(Ordering::SeqCst) == seen && !s.quit.load(Ordering::SeqCst) {
+                    std::thread::park_timeout(Duration::from_millis(2));
+                }
+                s.sleeping[h].store(false, Ordering::SeqCst);
+            }
+        }
+        // SAFETY: published by `run` before the epoch bump we just observed; valid until we
+        // report done.
+        let job = unsafe { (*s.job.get()).expect("a job is published with its epoch") };
+        let f = unsafe { &*job };
+        if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(tid))).is_err() {
+            s.panicked.store(true, Ordering::Relaxed);
+        }
+        s.done.fetch_add(1, Ordering::Release);
+    }
+}
+
 /// A raw view of a mutable slice that chunks of a parallel loop may split among themselves.
 ///
-/// Safety contract: the ranges passed to [`SharedMut::range`] or indices passed to
-/// [`SharedMut::get`] by concurrently running chunks must be disjoint, and the slice must
-/// outlive the loop. `for_each_chunk` guarantees disjoint chunk ranges.
+/// Safety contract: the ranges passed to [`SharedMut::range`] by concurrently running chunks
+/// must be disjoint, and the slice must outlive the loop. `for_each_chunk` guarantees disjoint
+/// chunk ranges.
 #[derive(Clone, Copy)]
 pub struct SharedMut<T> {
     ptr: *mut T,
@@ -66,5 +298,52 @@ impl<T> SharedMut<T> {
     pub unsafe fn range(&self, r: Range<usize>) -> &mut [T] {
         assert!(r.start <= r.end && r.end <= self.len);
         std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn team_runs_every_chunk_once_on_any_size() {
+        for threads in 1..=3 {
+            let team = Team::new(threads);
+            for n in [0, 1, 511, 512, 513, 5000] {
+                let mut hits = vec![0u32; n];
+                let h = SharedMut::new(&mut hits);
+                for _ in 0..3 {
+                    team.for_each_chunk(n, |_, r| {
+                        for x in unsafe { h.range(r) } {
+                            *x += 1;
+                        }
+                    });
+                }
+                assert!(hits.iter().all(|&x| x == 3), "threads {threads}, n {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn team_survives_a_long_idle_gap_and_reports_panics() {
+        let team = Team::new(2);
+        std::thread::sleep(Duration::from_millis(30)); // helpers park
+        let count = AtomicUsize::new(0);
+        team.run(&|_| {
+            count.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(count.load(Ordering::Relaxed), 2);
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            team.run(&|t| {
+                if t == 1 {
+                    panic!("boom")
+                }
+            })
+        }));
+        assert!(r.is_err());
+        team.run(&|_| {
+            count.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(count.load(Ordering::Relaxed), 4);
     }
 }

@@ -5,7 +5,7 @@
 //! history is keyed by ids, never by slots. In a step the integrator reads and writes `pos`,
 //! `vel`, `rot`, `omega`; the contact loops write `force` and `torque`.
 
-use crate::math::{ang_zero, AngVector, Real, Vector, PI};
+use crate::math::{ang_zero, AngVector, Real, Tangent, Vector, PI, TANGENT_ZERO};
 
 /// Most walls one particle can touch at once (a corner touches two).
 pub const MAX_WALL_CONTACTS: usize = 4;
@@ -15,15 +15,15 @@ pub const MAX_WALL_CONTACTS: usize = 4;
 pub struct WallSpring {
     /// Wall index, or `u32::MAX` for an empty entry.
     pub wall: u32,
-    /// Spring (m).
-    pub spring: Vector,
+    /// Spring (m), along the contact tangent (see [`crate::math::Tangent`]).
+    pub spring: Tangent,
 }
 
 impl WallSpring {
     /// An empty entry.
     pub const NONE: WallSpring = WallSpring {
         wall: u32::MAX,
-        spring: Vector::new(0.0, 0.0),
+        spring: TANGENT_ZERO,
     };
 }
 

@@ -329,7 +329,7 @@ damping = {{ {pw} }}
     );
     let scn = Scenario::from_str(&src, "clog").expect("valid");
     let mut sc = driver::setup(&scn);
-    sc.world.parallel = false; // the sweep runs whole scenes in parallel instead
+    sc.world.set_threads(1); // the sweep runs whole scenes in parallel instead
     let every = (0.1 / scn.dt).round() as u64;
     let mut clogged_for = 0.0;
     while sc.world.time < max_time && !sc.world.particles.is_empty() {

@@ -10,15 +10,20 @@
 //!    and gravity, then the integrator's update (eq. 25-26 or Verlet), parallel over particles.
 //!
 //! The step takes no lock, allocates nothing once the buffers are warm, and gives bitwise the
-//! same result on any number of threads (see [`crate::parallel`]).
+//! same result on any number of threads (see [`crate::parallel`]): the loops run on the world's
+//! [`Team`], whose threads live across steps.
 
 use crate::contact::{contact_force, ContactLaw};
 use crate::grid::NeighbourList;
 use crate::integrator::{self, Integrator, TwoStep};
-use crate::math::{ang_cross, ang_zero, cross, AngVector, Real, Vector};
-use crate::parallel::{chunk_count, for_each_chunk, SharedMut};
+use crate::math::{
+    ang_cross, ang_zero, tangent_norm_squared, tangent_torque, tangent_zero, AngVector, Real,
+    Tangent, Vector, TANGENT_ZERO,
+};
+use crate::parallel::{chunk_count, SharedMut, Team};
 use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
+use std::sync::Arc;
 
 /// One particle-wall contact force, kept for wall-pressure measurements.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,8 +100,8 @@ pub struct World {
     pub time: Real,
     /// Steps taken.
     pub steps: u64,
-    /// Run loops on the rayon pool (the caller installs the pool).
-    pub parallel: bool,
+    /// Threads that run the step's loops (see [`World::set_threads`]); one by default.
+    pub team: Arc<Team>,
     /// Record every particle-wall force of the step in [`World::wall_forces`].
     pub record_wall_forces: bool,
     /// Per particle slot, the wall forces of the last step (when recorded).
@@ -107,6 +112,18 @@ pub struct World {
     /// walls within r + skin at the last rebuild, plus every moving wall. Wall contacts are
     /// evaluated only for these (most particles have none).
     pub wall_mask: Vec<u64>,
+    /// Per listed pair, the dashpot coefficient the integrator applies (N s/m), from the
+    /// pair's reduced mass; recomputed at rebuilds and when the law, dt or scheme change.
+    pair_eta: Vec<Real>,
+    pair_eta_for: Option<(ContactLaw, Real, Integrator, u64)>,
+    /// Per pair part and particle slot, the summed pair forces (N) and torques (N m) of the
+    /// last evaluation: part `q` covers slots `q n .. (q + 1) n` (see [`PAIR_PARTS`]).
+    acc_force: Vec<Vector>,
+    acc_torque: Vec<AngVector>,
+    /// Lowest particle centre height y (m) after the last position update, so that removal
+    /// below the outlet scans the particles only when one is low enough.
+    lowest_y: Real,
+    chunk_low: Vec<Real>,
     forces_valid: bool,
     two_step_started: bool,
     chunk_flags: Vec<bool>,
@@ -136,14 +153,27 @@ impl World {
             integrator,
             time: 0.0,
             steps: 0,
-            parallel: true,
+            team: Arc::new(Team::new(1)),
             record_wall_forces: false,
             wall_forces: Vec::new(),
             needs_rebuild: true,
             wall_mask: Vec::new(),
+            pair_eta: Vec::new(),
+            pair_eta_for: None,
+            lowest_y: Real::NEG_INFINITY,
+            chunk_low: Vec::new(),
+            acc_force: Vec::new(),
+            acc_torque: Vec::new(),
             forces_valid: false,
             two_step_started: false,
             chunk_flags: Vec::new(),
+        }
+    }
+
+    /// Runs the step's loops on `threads` threads (a new team; 1 runs them on the caller).
+    pub fn set_threads(&mut self, threads: usize) {
+        if self.team.size() != threads.max(1) {
+            self.team = Arc::new(Team::new(threads));
         }
     }
 
@@ -157,6 +187,19 @@ impl World {
     /// Schedules a rebuild after particles were added (new particles start with zero force).
     pub fn mark_changed(&mut self) {
         self.needs_rebuild = true;
+        self.lowest_y = Real::NEG_INFINITY;
+    }
+
+    /// A lower bound on the particles' centre heights y (m): exact after a step, minus
+    /// infinity when unknown (particles were added or moved by hand since).
+    pub fn lowest_y(&self) -> Real {
+        self.lowest_y
+    }
+
+    fn gather_lowest(&mut self, n: usize) {
+        self.lowest_y = self.chunk_low[..chunk_count(n)]
+            .iter()
+            .fold(Real::INFINITY, |a, &b| a.min(b));
     }
 
     /// Compacts removed particles away and rebuilds the neighbour list. Returns how many
@@ -237,7 +280,9 @@ impl World {
             SharedMut::new(&mut p.rot),
             SharedMut::new(&mut p.omega),
         );
+        self.chunk_low.resize(chunk_count(n).max(1), 0.0);
         let flags = SharedMut::new(&mut self.chunk_flags);
+        let low = SharedMut::new(&mut self.chunk_low);
         let (f, t, im, ii, xb) = (
             &p.force,
             &p.torque,
@@ -245,7 +290,7 @@ impl World {
             &p.inv_inertia,
             &p.pos_at_build,
         );
-        for_each_chunk(n, self.parallel, |c, r| {
+        self.team.for_each_chunk(n, |c, r| {
             // SAFETY: chunk ranges are disjoint; flag c belongs to chunk c alone.
             let (x, v, rot, om) = unsafe {
                 (
@@ -256,6 +301,7 @@ impl World {
                 )
             };
             let mut moved = false;
+            let mut lowest = Real::INFINITY;
             for (k, i) in r.enumerate() {
                 let acc = f[i] * im[i] + g;
                 let alpha = t[i] * ii[i];
@@ -269,12 +315,17 @@ impl World {
                     dt,
                 );
                 moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
+                lowest = lowest.min(x[k].y);
             }
-            unsafe { flags.range(c..c + 1)[0] = moved };
+            unsafe {
+                flags.range(c..c + 1)[0] = moved;
+                low.range(c..c + 1)[0] = lowest;
+            }
         });
         if self.chunk_flags[..chunk_count(n)].iter().any(|&m| m) {
             self.needs_rebuild = true;
         }
+        self.gather_lowest(n);
     }
 
     /// Pair loop, then the particle loop (gather, walls, gravity, integrator update when
@@ -285,54 +336,74 @@ impl World {
         self.forces_valid = true;
     }
 
-    /// Contact force of every listed pair (paper eq. 4-10).
-    pub fn pair_forces(&mut self) {
-        let m = self.nl.len();
-        let dt = self.dt;
-        let law = self.pp;
-        let integ = self.integrator;
+    /// Recomputes the per-pair dashpot coefficients when the list, the law, dt or the scheme
+    /// changed since they were computed.
+    fn update_pair_eta(&mut self) {
+        let key = (self.pp, self.dt, self.integrator, self.nl.builds);
+        if self.pair_eta_for == Some(key) && self.pair_eta.len() == self.nl.len() {
+            return;
+        }
         let p = &self.particles;
-        let (first, second) = (&self.nl.first, &self.nl.second);
+        self.pair_eta.clear();
+        for k in 0..self.nl.len() {
+            let (i, j) = (self.nl.first[k] as usize, self.nl.second[k] as usize);
+            let (mi, mj) = (p.mass[i], p.mass[j]);
+            let m_eff = mi * mj / (mi + mj);
+            self.pair_eta.push(
+                self.integrator
+                    .effective_eta(self.pp.eta(m_eff), m_eff, self.dt),
+            );
+        }
+        self.pair_eta_for = Some(key);
+    }
+
+    /// Contact force of every listed pair (paper eq. 4-10), summed per particle.
+    ///
+    /// The list is cut into [`PAIR_PARTS`] fixed parts; each part adds its pairs, in pair
+    /// order, into its own per-particle sums, and the particle loop adds the parts in part
+    /// order. The cut depends only on the list, so the sums are bitwise the same on any number
+    /// of threads, and no thread waits on another's particles.
+    pub fn pair_forces(&mut self) {
+        self.update_pair_eta();
+        let m = self.nl.len();
+        let n = self.particles.len();
+        self.acc_force.resize(PAIR_PARTS * n, Vector::zeros());
+        self.acc_torque.resize(PAIR_PARTS * n, ang_zero());
+        let p = &self.particles;
+        let kernel = pair_kernel_for_this_cpu();
+        let input = PairInput {
+            law: self.pp,
+            dt: self.dt,
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+        };
+        let (first, second, pair_eta) = (&self.nl.first, &self.nl.second, &self.pair_eta);
         let spring = SharedMut::new(&mut self.nl.spring);
         let force = SharedMut::new(&mut self.nl.force);
-        let tq = SharedMut::new(&mut self.nl.tq);
-        for_each_chunk(m, self.parallel, |_, r| {
-            // SAFETY: chunk ranges are disjoint.
-            let (spring, force, tq) = unsafe {
-                (
-                    spring.range(r.clone()),
-                    force.range(r.clone()),
-                    tq.range(r.clone()),
-                )
-            };
-            for (k, pk) in r.enumerate() {
-                let (i, j) = (first[pk] as usize, second[pk] as usize);
-                let d = p.pos[i] - p.pos[j];
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let sum = ri + rj;
-                let d2 = d.norm_squared();
-                if d2 >= sum * sum {
-                    // Eq. 5 not met: no contact, and the spring is forgotten.
-                    spring[k] = Vector::zeros();
-                    force[k] = Vector::zeros();
-                    tq[k] = ang_zero();
-                    continue;
+        let acc_f = SharedMut::new(&mut self.acc_force);
+        let acc_t = SharedMut::new(&mut self.acc_torque);
+        self.team.for_each_index(PAIR_PARTS, |q| {
+            let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
+            // SAFETY: parts cover disjoint pair ranges and disjoint accumulator ranges.
+            let out = unsafe {
+                PairOutput {
+                    spring: spring.range(r.clone()),
+                    force: force.range(r.clone()),
+                    acc_force: acc_f.range(q * n..(q + 1) * n),
+                    acc_torque: acc_t.range(q * n..(q + 1) * n),
                 }
-                let dist = d2.sqrt();
-                let n = d / dist;
-                let overlap = sum - dist;
-                // Eq. 7: relative velocity of the contact points.
-                let vi = p.vel[i] + ang_cross(p.omega[i], &(-n * ri));
-                let vj = p.vel[j] + ang_cross(p.omega[j], &(n * rj));
-                let v_rel = vi - vj;
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                let m_eff = mi * mj / (mi + mj);
-                let eta = integ.effective_eta(law.eta(m_eff), m_eff, dt);
-                let cf = contact_force(&law, &n, overlap, &v_rel, eta, &mut spring[k], dt);
-                force[k] = cf.force;
-                // M = R F_s (paper, after eq. 18): torque per unit radius, same for both.
-                tq[k] = cross(&(-n), &cf.ft);
-            }
+            };
+            out.acc_force.fill(Vector::zeros());
+            out.acc_torque.fill(ang_zero());
+            kernel(
+                &input,
+                &first[r.clone()],
+                &second[r.clone()],
+                &pair_eta[r],
+                out,
+            );
         });
     }
 
@@ -354,7 +425,14 @@ impl World {
             self.wall_forces
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
         }
-        let nl = &self.nl;
+        if self.acc_force.len() != PAIR_PARTS * n {
+            // No pair evaluation for these particles yet (particles added): no pair force.
+            self.acc_force.clear();
+            self.acc_force.resize(PAIR_PARTS * n, Vector::zeros());
+            self.acc_torque.clear();
+            self.acc_torque.resize(PAIR_PARTS * n, ang_zero());
+        }
+        let (acc_force, acc_torque) = (&self.acc_force, &self.acc_torque);
         let walls = &self.walls.list;
         let wall_mask = &self.wall_mask;
         let p = &mut self.particles;
@@ -377,8 +455,10 @@ impl World {
         let to = SharedMut::new(&mut p.torque);
         let ws = SharedMut::new(&mut p.wall_springs);
         let wf = SharedMut::new(&mut self.wall_forces);
+        self.chunk_low.resize(chunk_count(n).max(1), 0.0);
         let flags = SharedMut::new(&mut self.chunk_flags);
-        for_each_chunk(n, self.parallel, |c, r| {
+        let low = SharedMut::new(&mut self.chunk_low);
+        self.team.for_each_chunk(n, |c, r| {
             // SAFETY: chunk ranges are disjoint; each chunk touches only slots in its range.
             let (x, v, rot, om, px, pv, prot, pom, fo, to, ws) = unsafe {
                 (
@@ -400,72 +480,86 @@ impl World {
             } else {
                 None
             };
-            let mut moved = false;
-            for (k, i) in r.enumerate() {
-                // Eq. 3: sum of the pair forces, in pair order (deterministic).
+            let i0 = r.start;
+            // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
+            for (k, i) in r.clone().enumerate() {
                 let mut f = Vector::zeros();
-                let mut tsum: AngVector = ang_zero();
-                for q in nl.start[i] as usize..nl.start[i + 1] as usize {
-                    f += nl.force[q];
-                    tsum += nl.tq[q];
-                }
-                for q in nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize {
-                    let q = nl.rev_pair[q] as usize;
-                    f -= nl.force[q];
-                    tsum += nl.tq[q];
-                }
-                let ri = radius[i];
-                let mut t = tsum * ri;
-                // Eq. 11-17: wall contacts.
-                let (wf_i, tw) = wall_contacts(
-                    walls,
-                    wall_mask[i],
-                    &law,
-                    &x[k],
-                    &v[k],
-                    om[k],
-                    ri,
-                    mass[i],
-                    &mut ws[k],
-                    dt,
-                    integ,
-                );
-                f += wf_i.0;
-                t += tw;
-                if let Some(wf) = wf.as_mut() {
-                    wf[k] = wf_i.1;
+                let mut t: AngVector = ang_zero();
+                for q in 0..PAIR_PARTS {
+                    f += acc_force[q * n + i];
+                    t += acc_torque[q * n + i];
                 }
                 fo[k] = f;
                 to[k] = t;
-                if update {
-                    let acc = f * im[i] + g;
-                    let alpha = t * ii[i];
-                    if integ.is_verlet() {
-                        integrator::verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
-                    } else {
-                        integ.two_step_update(
-                            TwoStep {
-                                x: &mut x[k],
-                                v: &mut v[k],
-                                rot: &mut rot[k],
-                                omega: &mut om[k],
-                                px: &mut px[k],
-                                pv: &mut pv[k],
-                                prot: &mut prot[k],
-                                pomega: &mut pom[k],
-                            },
-                            acc,
-                            alpha,
-                            dt,
-                            first_two_step,
-                        );
-                        moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
+            }
+            // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
+            for (k, i) in r.clone().enumerate() {
+                let mask = wall_mask[i];
+                if mask != 0 {
+                    let (fw, tw) = wall_contacts(
+                        walls,
+                        mask,
+                        &law,
+                        &x[k],
+                        &v[k],
+                        om[k],
+                        radius[i],
+                        mass[i],
+                        &mut ws[k],
+                        dt,
+                        integ,
+                        wf.as_mut().map(|wf| &mut wf[k]),
+                    );
+                    fo[k] += fw;
+                    to[k] += tw;
+                } else {
+                    if ws[k][0].wall != u32::MAX {
+                        ws[k] = [WallSpring::NONE; MAX_WALL_CONTACTS];
+                    }
+                    if let Some(wf) = wf.as_mut() {
+                        wf[k] = [WallForce::NONE; MAX_WALL_CONTACTS];
                     }
                 }
             }
+            // Pass 3: gravity and the integrator's update.
+            let mut moved = false;
+            let mut lowest = Real::INFINITY;
+            if update && integ.is_verlet() {
+                for k in 0..fo.len() {
+                    let i = i0 + k;
+                    let (acc, alpha) = (fo[k] * im[i] + g, to[k] * ii[i]);
+                    integrator::verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
+                }
+            } else if update {
+                for k in 0..fo.len() {
+                    let i = i0 + k;
+                    let acc = fo[k] * im[i] + g;
+                    let alpha = to[k] * ii[i];
+                    integ.two_step_update(
+                        TwoStep {
+                            x: &mut x[k],
+                            v: &mut v[k],
+                            rot: &mut rot[k],
+                            omega: &mut om[k],
+                            px: &mut px[k],
+                            pv: &mut pv[k],
+                            prot: &mut prot[k],
+                            pomega: &mut pom[k],
+                        },
+                        acc,
+                        alpha,
+                        dt,
+                        first_two_step,
+                    );
+                    moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
+                    lowest = lowest.min(x[k].y);
+                }
+            }
+            unsafe { low.range(c..c + 1)[0] = lowest };
             unsafe { flags.range(c..c + 1)[0] = moved };
         });
         if update && integ.two_step() {
+            self.gather_lowest(n);
             self.two_step_started = true;
             if self.chunk_flags[..chunk_count(n)].iter().any(|&m| m) {
                 self.needs_rebuild = true;
@@ -553,6 +647,7 @@ impl World {
         self.needs_rebuild = s.needs_rebuild;
         self.forces_valid = s.forces_valid;
         self.two_step_started = s.two_step_started;
+        self.lowest_y = Real::NEG_INFINITY;
         let n = self.particles.len();
         self.chunk_flags.resize(chunk_count(n).max(1), false);
         if self.record_wall_forces {
@@ -577,7 +672,7 @@ impl World {
                 let ov = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).norm();
                 if ov > 0.0 {
                     e += 0.5 * self.pp.kn * ov * ov
-                        + 0.5 * self.pp.ks * self.nl.spring[k].norm_squared();
+                        + 0.5 * self.pp.ks * tangent_norm_squared(self.nl.spring[k]);
                 }
             }
         }
@@ -590,7 +685,7 @@ impl World {
                 }
             }
             for s in p.wall_springs[i].iter().filter(|s| s.wall != u32::MAX) {
-                e += 0.5 * self.pw.ks * s.spring.norm_squared();
+                e += 0.5 * self.pw.ks * tangent_norm_squared(s.spring);
             }
         }
         e
@@ -614,8 +709,150 @@ impl World {
     }
 }
 
-/// Wall contacts of one particle (paper eq. 11-17). Returns (force on the particle, the forces
-/// on the walls for the pressure record) and the torque; updates the particle's wall springs.
+/// What the pair kernel reads.
+struct PairInput<'a> {
+    law: ContactLaw,
+    dt: Real,
+    pos: &'a [Vector],
+    vel: &'a [Vector],
+    omega: &'a [AngVector],
+    radius: &'a [Real],
+}
+
+/// What the pair kernel writes: per pair of its part the spring and the force, and per
+/// particle the part's sums of force and torque.
+struct PairOutput<'a> {
+    spring: &'a mut [Tangent],
+    force: &'a mut [Vector],
+    acc_force: &'a mut [Vector],
+    acc_torque: &'a mut [AngVector],
+}
+
+/// Fixed parts the pair list is cut into (each with its own per-particle sums); at least the
+/// number of threads that share the pair loop.
+pub const PAIR_PARTS: usize = 2;
+
+type PairKernel = fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
+
+/// Contact forces of a run of pairs (paper eq. 4-10).
+#[inline(always)]
+fn pair_kernel(inp: &PairInput, first: &[u32], second: &[u32], pair_eta: &[Real], out: PairOutput) {
+    let (pos, vel, omega, radius) = (inp.pos, inp.vel, inp.omega, inp.radius);
+    let n_part = pos.len().min(vel.len()).min(omega.len()).min(radius.len());
+    let len = first.len().min(second.len()).min(pair_eta.len());
+    let n_part = n_part.min(out.acc_force.len()).min(out.acc_torque.len());
+    let (spring, force) = (&mut out.spring[..len], &mut out.force[..len]);
+    let (acc_f, acc_t) = (out.acc_force, out.acc_torque);
+    // The list's slots are checked once here rather than at every load.
+    assert!(first.iter().chain(second).all(|&i| (i as usize) < n_part));
+    for k in 0..len {
+        let (i, j) = (first[k] as usize, second[k] as usize);
+        // SAFETY: i, j < n_part, asserted above.
+        let (xi, xj, ri, rj) = unsafe {
+            (
+                *pos.get_unchecked(i),
+                *pos.get_unchecked(j),
+                *radius.get_unchecked(i),
+                *radius.get_unchecked(j),
+            )
+        };
+        let d = xi - xj;
+        let sum = ri + rj;
+        let d2 = d.norm_squared();
+        if d2 >= sum * sum {
+            // Eq. 5 not met: no contact, and the spring is forgotten.
+            spring[k] = TANGENT_ZERO;
+            force[k] = Vector::zeros();
+            continue;
+        }
+        let (vi, vj, wi, wj) = unsafe {
+            (
+                *vel.get_unchecked(i),
+                *vel.get_unchecked(j),
+                *omega.get_unchecked(i),
+                *omega.get_unchecked(j),
+            )
+        };
+        let dist = d2.sqrt();
+        let n = d * (1.0 / dist);
+        let overlap = sum - dist;
+        // Eq. 7: relative velocity of the contact points, v_i + w_i x (-n r_i) minus
+        // v_j + w_j x (n r_j), i.e. (v_i - v_j) - (r_i w_i + r_j w_j) x n.
+        let v_rel = vi - vj - ang_cross(wi * ri + wj * rj, &n);
+        let cf = contact_force(
+            &inp.law,
+            &n,
+            overlap,
+            &v_rel,
+            pair_eta[k],
+            &mut spring[k],
+            inp.dt,
+        );
+        force[k] = cf.force;
+        // M = R F_s (paper, after eq. 18): the same torque per unit radius on both.
+        let tq = tangent_torque(cf.ft, &n);
+        // SAFETY: i, j < n_part, asserted above.
+        unsafe {
+            *acc_f.get_unchecked_mut(i) += cf.force;
+            *acc_f.get_unchecked_mut(j) -= cf.force;
+            *acc_t.get_unchecked_mut(i) += tq * ri;
+            *acc_t.get_unchecked_mut(j) += tq * rj;
+        }
+    }
+}
+
+fn pair_kernel_plain(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+    pair_kernel(inp, a, b, e, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pair_kernel_avx2(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+    pair_kernel(inp, a, b, e, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn pair_kernel_avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+    pair_kernel(inp, a, b, e, out)
+}
+
+/// The widest pair kernel this CPU runs (detected once), or the plain one when
+/// `SILOFLOW_SIMD=off`.
+fn pair_kernel_for_this_cpu() -> PairKernel {
+    static K: std::sync::OnceLock<PairKernel> = std::sync::OnceLock::new();
+    *K.get_or_init(|| pair_kernel_named(&std::env::var("SILOFLOW_SIMD").unwrap_or_default()))
+}
+
+/// The pair kernel for a lane width: "off" (plain), "avx2", "avx512", or anything else for the
+/// widest the CPU has.
+fn pair_kernel_named(name: &str) -> PairKernel {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let avx512 = std::arch::is_x86_feature_detected!("avx512f");
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        // SAFETY (the casts below): each variant is used only when the CPU has its feature.
+        let k512: PairKernel = |i, a, b, e, o| unsafe { pair_kernel_avx512(i, a, b, e, o) };
+        let k2: PairKernel = |i, a, b, e, o| unsafe { pair_kernel_avx2(i, a, b, e, o) };
+        match name {
+            "off" => pair_kernel_plain,
+            "avx2" if avx2 => k2,
+            "avx512" if avx512 => k512,
+            _ if avx512 => k512,
+            _ if avx2 => k2,
+            _ => pair_kernel_plain,
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = name;
+        pair_kernel_plain
+    }
+}
+
+/// Wall contacts of one particle (paper eq. 11-17) with the walls of `mask`. Returns the
+/// force on the particle and the torque, updates the particle's wall springs, and writes the
+/// forces on the walls to `rec` when the pressure is recorded.
 ///
 /// Corner rule: where two walls meet, a particle touching the shared end point of one wall
 /// and the middle of the other feels only the middle contact, and two end contacts at the same
@@ -634,18 +871,10 @@ fn wall_contacts(
     springs: &mut [WallSpring; MAX_WALL_CONTACTS],
     dt: Real,
     integ: Integrator,
-) -> ((Vector, [WallForce; MAX_WALL_CONTACTS]), AngVector) {
+    rec: Option<&mut [WallForce; MAX_WALL_CONTACTS]>,
+) -> (Vector, AngVector) {
     let mut hits = [(0usize, None); MAX_WALL_CONTACTS];
     let mut nh = 0;
-    if mask == 0 {
-        if springs[0].wall != u32::MAX {
-            *springs = [WallSpring::NONE; MAX_WALL_CONTACTS];
-        }
-        return (
-            (Vector::zeros(), [WallForce::NONE; MAX_WALL_CONTACTS]),
-            ang_zero(),
-        );
-    }
     for (w, wall) in walls.iter().enumerate() {
         if w < 64 && mask & (1 << w) == 0 || !wall.active {
             continue;
@@ -656,14 +885,19 @@ fn wall_contacts(
             nh += 1;
         }
     }
-    let mut out = [WallSpring::NONE; MAX_WALL_CONTACTS];
-    let mut rec = [WallForce::NONE; MAX_WALL_CONTACTS];
     let mut f = Vector::zeros();
     let mut t = ang_zero();
     if nh == 0 {
-        *springs = out;
-        return ((f, rec), t);
+        if springs[0].wall != u32::MAX {
+            *springs = [WallSpring::NONE; MAX_WALL_CONTACTS];
+        }
+        if let Some(rec) = rec {
+            *rec = [WallForce::NONE; MAX_WALL_CONTACTS];
+        }
+        return (f, t);
     }
+    let mut out = [WallSpring::NONE; MAX_WALL_CONTACTS];
+    let mut recs = [WallForce::NONE; MAX_WALL_CONTACTS];
     let mut no = 0;
     for a in 0..nh {
         let (w, h) = (hits[a].0, hits[a].1.unwrap());
@@ -698,19 +932,19 @@ fn wall_contacts(
             .iter()
             .find(|s| s.wall == w as u32)
             .map(|s| s.spring)
-            .unwrap_or_else(Vector::zeros);
+            .unwrap_or_else(tangent_zero);
         // Eq. 15-16: overlap; eq. 17: relative velocity of the contact point.
         let overlap = r - h.dist;
         let vc = v + ang_cross(omega, &(-h.n * r)) - wall.vel;
         let eta = integ.effective_eta(law.eta(m), m, dt);
         let cf = contact_force(law, &h.n, overlap, &vc, eta, &mut spring, dt);
         f += cf.force;
-        t += cross(&(-h.n * r), &cf.ft);
+        t += tangent_torque(cf.ft, &h.n) * r;
         out[no] = WallSpring {
             wall: w as u32,
             spring,
         };
-        rec[no] = WallForce {
+        recs[no] = WallForce {
             wall: w as u32,
             s: h.s,
             force: -cf.force,
@@ -720,5 +954,96 @@ fn wall_contacts(
         no += 1;
     }
     *springs = out;
-    ((f, rec), t)
+    if let Some(rec) = rec {
+        *rec = recs;
+    }
+    (f, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::Damping;
+    use crate::particles::{MassModel, ParticleInit};
+
+    /// A jammed random pile: every pair kernel variant this CPU runs gives the same bits.
+    #[test]
+    fn pair_kernel_variants_agree_bitwise() {
+        let mut p = Particles::default();
+        let mut rng = crate::fill::Rng::new(3);
+        for i in 0..40 {
+            for j in 0..40 {
+                let r = if (i + j) % 3 == 0 { 0.00375 } else { 0.003 };
+                let jitter = Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5) * 1e-3;
+                p.push(
+                    &ParticleInit {
+                        radius: r,
+                        pos: Vector::new(i as Real, j as Real) * 0.0066 + jitter,
+                        vel: Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5),
+                        omega: (rng.uniform() - 0.5) * 100.0,
+                        class: 0,
+                    },
+                    1033.0,
+                    MassModel::Sphere,
+                );
+            }
+        }
+        let law = ContactLaw {
+            kn: 2.8322e4,
+            ks: 2.574e4,
+            mu: 0.33,
+            damping: Damping::Gamma(8250.0),
+        };
+        let mut w = World::new(
+            p,
+            Walls::default(),
+            law,
+            law,
+            Vector::new(0.0, -9.81),
+            5e-6,
+            Integrator::VelocityVerlet,
+            0.0018,
+        );
+        w.rebuild();
+        w.update_pair_eta();
+        let m = w.nl.len();
+        assert!(w.nl.len() > 1000);
+        let run = |w: &World, name: &str| {
+            let mut spring: Vec<Tangent> =
+                (0..m).map(|k| (k as Real * 0.37).sin() * 1e-4).collect();
+            let mut force = vec![Vector::zeros(); m];
+            let n = w.particles.len();
+            let (mut acc_f, mut acc_t) = (vec![Vector::zeros(); n], vec![ang_zero(); n]);
+            let p = &w.particles;
+            let inp = PairInput {
+                law: w.pp,
+                dt: w.dt,
+                pos: &p.pos,
+                vel: &p.vel,
+                omega: &p.omega,
+                radius: &p.radius,
+            };
+            for _ in 0..3 {
+                pair_kernel_named(name)(
+                    &inp,
+                    &w.nl.first,
+                    &w.nl.second,
+                    &w.pair_eta,
+                    PairOutput {
+                        spring: &mut spring,
+                        force: &mut force,
+                        acc_force: &mut acc_f,
+                        acc_torque: &mut acc_t,
+                    },
+                );
+            }
+            (spring, force, acc_f, acc_t)
+        };
+        let plain = run(&w, "off");
+        let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
+        assert!(touching > 100 && touching < m, "{touching} of {m} touching");
+        for name in ["avx2", "avx512", "best"] {
+            assert_eq!(run(&w, name), plain, "kernel {name}");
+        }
+    }
 }

@@ -29,10 +29,10 @@ damping = { restitution = 0.5 }
 damping = { restitution = 0.5 }
 "#;
 
-fn settled_world(steps: usize, parallel: bool) -> World {
+fn settled_world(steps: usize, threads: usize) -> World {
     let scn = Scenario::from_str(SCENE, "engine").unwrap();
     let mut scene = driver::setup(&scn);
-    scene.world.parallel = parallel;
+    scene.world.set_threads(threads);
     for _ in 0..steps {
         scene.step();
     }
@@ -41,7 +41,7 @@ fn settled_world(steps: usize, parallel: bool) -> World {
 
 #[test]
 fn grid_finds_exactly_the_brute_force_pairs() {
-    let mut w = settled_world(3000, false);
+    let mut w = settled_world(3000, 1);
     let skin = w.nl.skin;
     let mut nl = NeighbourList::new(skin);
     nl.save_history(&w.particles);
@@ -55,13 +55,7 @@ fn grid_finds_exactly_the_brute_force_pairs() {
 
 #[test]
 fn one_and_two_threads_give_bitwise_identical_results() {
-    let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| settled_world(15000, threads > 1))
-    };
+    let run = |threads| settled_world(15000, threads);
     let (a, b) = (run(1), run(2));
     assert!(a.contact_count() > 100, "the pile should be in contact");
     assert_eq!(a.particles.id, b.particles.id);
@@ -74,9 +68,9 @@ fn one_and_two_threads_give_bitwise_identical_results() {
 
 #[test]
 fn contact_springs_survive_a_rebuild_keyed_by_ids() {
-    let mut w = settled_world(15000, false);
+    let mut w = settled_world(15000, 1);
     let before: Vec<(u32, u32, _)> = (0..w.nl.len())
-        .filter(|&k| w.nl.spring[k] != siloflow::math::Vector::zeros())
+        .filter(|&k| w.nl.spring[k] != siloflow::math::TANGENT_ZERO)
         .map(|k| {
             let (i, j) = (w.nl.first[k] as usize, w.nl.second[k] as usize);
             (w.particles.id[i], w.particles.id[j], w.nl.spring[k])
@@ -93,15 +87,15 @@ fn contact_springs_survive_a_rebuild_keyed_by_ids() {
         .filter(|(a, b, _)| *a != removed_id && *b != removed_id)
     {
         let (ia, ib) = (w.nl.slot_of(*a).unwrap(), w.nl.slot_of(*b).unwrap());
-        let (lo, hi, sign) = if ia < ib {
-            (ia, ib, 1.0)
+        let (lo, hi, s) = if ia < ib {
+            (ia, ib, *s)
         } else {
-            (ib, ia, -1.0)
+            (ib, ia, siloflow::math::tangent_reversed(*s))
         };
         let k = (w.nl.start[lo] as usize..w.nl.start[lo + 1] as usize)
             .find(|&k| w.nl.second[k] as usize == hi)
             .expect("touching pair must still be listed");
-        assert_eq!(w.nl.spring[k], *s * sign);
+        assert_eq!(w.nl.spring[k], s);
         found += 1;
     }
     assert!(found > 100);

@@ -13,7 +13,7 @@ pub mod tangential;
 
 pub use damping::Damping;
 
-use crate::math::{Real, Vector};
+use crate::math::{tangent_of, tangent_vector, tangent_zero, Real, Tangent, Vector};
 
 /// Parameters of one contact type (Table 1: particle-particle or particle-wall column).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -49,8 +49,8 @@ pub struct ContactForce {
     pub force: Vector,
     /// Normal force magnitude along `n` (N); positive is repulsive.
     pub fn_: Real,
-    /// Tangential force on the first body (N).
-    pub ft: Vector,
+    /// Tangential force on the first body (N), in the tangent plane of `n`.
+    pub ft: Tangent,
 }
 
 /// Force on body 1 of a contact (paper eq. 4, 6, 8-10 for pairs; eq. 11, 13-17 for walls).
@@ -68,19 +68,18 @@ pub fn contact_force(
     overlap: Real,
     v_rel: &Vector,
     eta: Real,
-    spring: &mut Vector,
+    spring: &mut Tangent,
     dt: Real,
 ) -> ContactForce {
     let vn = v_rel.dot(n);
     let fn_ = normal::spring_dashpot(law.kn, eta, overlap, vn);
     let ft = if law.has_friction() {
-        let vt = v_rel - n * vn;
-        tangential::spring_coulomb(law.ks, law.mu, fn_, n, &vt, spring, dt)
+        tangential::spring_coulomb(law.ks, law.mu, fn_, n, tangent_of(v_rel, n), spring, dt)
     } else {
-        Vector::zeros()
+        tangent_zero()
     };
     ContactForce {
-        force: n * fn_ + ft,
+        force: n * fn_ + tangent_vector(ft, n),
         fn_,
         ft,
     }

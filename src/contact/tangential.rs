@@ -8,43 +8,32 @@
 //! would be k_s dt v_s, a viscous force of 0.14 N s/m that could never hold a pile; we do not
 //! offer that reading. When |k_s delta_s| exceeds mu |F_n| the contact slips (eq. 8-9): the force
 //! is capped at mu |F_n| and the spring is rescaled to the cap, as LAMMPS does.
+//!
+//! The spring is a [`Tangent`]: in 2-D a signed length along the contact tangent (it turns with
+//! the contact, as LAMMPS's projected-and-rescaled vector does, without a square root); in 3-D a
+//! vector kept in the tangent plane by [`crate::math::tangent_rotate`].
 
-use crate::math::{Real, Vector};
+use crate::math::{tangent_cap, tangent_rotate, Real, Tangent, Vector};
 
-/// Tangential force on body 1 (N) and the updated spring `spring` (m).
+/// Tangential force on body 1 (N), as a [`Tangent`], and the updated spring `spring` (m).
 ///
 /// `vt` is the tangential relative velocity of the contact points (m/s), `fn_` the normal force
-/// (N) and `n` the unit normal. The spring is first rotated into the current tangent plane
-/// (its normal part removed, length kept), then advanced by `vt dt`.
+/// (N) and `n` the unit normal. The spring is first turned into the current tangent plane
+/// (length kept), then advanced by `vt dt`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn spring_coulomb(
     ks: Real,
     mu: Real,
     fn_: Real,
     n: &Vector,
-    vt: &Vector,
-    spring: &mut Vector,
+    vt: Tangent,
+    spring: &mut Tangent,
     dt: Real,
-) -> Vector {
-    // Keep the stored spring tangent to the (rotated) contact plane, preserving its length.
-    let len2 = spring.norm_squared();
-    if len2 > 0.0 {
-        let proj = *spring - n * spring.dot(n);
-        let p2 = proj.norm_squared();
-        *spring = if p2 > 0.0 {
-            proj * (len2 / p2).sqrt()
-        } else {
-            Vector::zeros()
-        };
-    }
-    *spring += vt * dt;
-    let mut ft = -*spring * ks;
-    let cap = mu * fn_.abs();
-    let f2 = ft.norm_squared();
-    if f2 > cap * cap {
-        // Slip: eq. 9, F_s = mu |F_n| in the direction of the trial force; spring at the cap.
-        ft *= cap / f2.sqrt();
-        *spring = -ft / ks;
-    }
+) -> Tangent {
+    let s = tangent_rotate(*spring, n) + vt * dt;
+    // Slip: eq. 9, F_s = mu |F_n| in the direction of the trial force; spring at the cap.
+    let (ft, slip) = tangent_cap(-s * ks, mu * fn_.abs());
+    *spring = if slip { -ft / ks } else { s };
     ft
 }
