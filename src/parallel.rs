@@ -143,12 +143,16 @@ impl Team {
         let helpers = self.size - 1;
         let t0 = Instant::now();
         let mut spins = 0u32;
+        let mut yielding = false;
         while s.done.load(Ordering::Acquire) < helpers {
-            spins += 1;
-            if spins < 4096 || t0.elapsed() < SPIN {
-                std::hint::spin_loop();
-            } else {
+            spins = spins.wrapping_add(1);
+            if !yielding && spins % 1024 == 0 && t0.elapsed() > SPIN {
+                yielding = true;
+            }
+            if yielding {
                 std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
             }
         }
         unsafe { *s.job.get() = None };
@@ -238,7 +242,7 @@ fn helper(s: Arc<Shared>, h: usize) {
                 return;
             }
             spins = spins.wrapping_add(1);
-            if spins < 4096 {
+            if spins % 1024 != 0 {
                 std::hint::spin_loop();
                 continue;
             }

@@ -120,6 +120,8 @@ pub struct World {
     /// last evaluation: part `q` covers slots `q n .. (q + 1) n` (see [`PAIR_PARTS`]).
     acc_force: Vec<Vector>,
     acc_torque: Vec<AngVector>,
+    /// Per pair part, the particle slots its pairs touch (only these sums are kept).
+    part_slots: Vec<std::ops::Range<usize>>,
     /// Lowest particle centre height y (m) after the last position update, so that removal
     /// below the outlet scans the particles only when one is low enough.
     lowest_y: Real,
@@ -164,6 +166,7 @@ impl World {
             chunk_low: Vec::new(),
             acc_force: Vec::new(),
             acc_torque: Vec::new(),
+            part_slots: Vec::new(),
             forces_valid: false,
             two_step_started: false,
             chunk_flags: Vec::new(),
@@ -243,6 +246,14 @@ impl World {
                 }
             }
             self.wall_mask.push(m);
+        }
+        // A particle that can touch no wall until the next rebuild has no wall spring; the
+        // step then skips its walls without looking at its springs.
+        let p = &mut self.particles;
+        for (i, &m) in self.wall_mask.iter().enumerate() {
+            if m == 0 && p.wall_springs[i][0].wall != u32::MAX {
+                p.wall_springs[i] = [WallSpring::NONE; MAX_WALL_CONTACTS];
+            }
         }
     }
 
@@ -354,6 +365,19 @@ impl World {
                     .effective_eta(self.pp.eta(m_eff), m_eff, self.dt),
             );
         }
+        // The slots each part of the list touches.
+        let m = self.nl.len();
+        self.part_slots.clear();
+        for q in 0..PAIR_PARTS {
+            let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
+            let lo = self.nl.first[r.clone()].iter().copied().min().unwrap_or(0) as usize;
+            let hi = self.nl.second[r]
+                .iter()
+                .copied()
+                .max()
+                .map_or(0, |j| j as usize + 1);
+            self.part_slots.push(lo..hi.max(lo));
+        }
         self.pair_eta_for = Some(key);
     }
 
@@ -380,19 +404,23 @@ impl World {
             radius: &p.radius,
         };
         let (first, second, pair_eta) = (&self.nl.first, &self.nl.second, &self.pair_eta);
+        let part_slots = &self.part_slots;
         let spring = SharedMut::new(&mut self.nl.spring);
         let force = SharedMut::new(&mut self.nl.force);
         let acc_f = SharedMut::new(&mut self.acc_force);
         let acc_t = SharedMut::new(&mut self.acc_torque);
         self.team.for_each_index(PAIR_PARTS, |q| {
             let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
+            let slots = part_slots[q].clone();
+            let acc = q * n + slots.start..q * n + slots.end;
             // SAFETY: parts cover disjoint pair ranges and disjoint accumulator ranges.
             let out = unsafe {
                 PairOutput {
                     spring: spring.range(r.clone()),
                     force: force.range(r.clone()),
-                    acc_force: acc_f.range(q * n..(q + 1) * n),
-                    acc_torque: acc_t.range(q * n..(q + 1) * n),
+                    acc_force: acc_f.range(acc.clone()),
+                    acc_torque: acc_t.range(acc),
+                    slot0: slots.start,
                 }
             };
             out.acc_force.fill(Vector::zeros());
@@ -432,7 +460,11 @@ impl World {
             self.acc_torque.clear();
             self.acc_torque.resize(PAIR_PARTS * n, ang_zero());
         }
+        if self.part_slots.len() != PAIR_PARTS || self.part_slots.iter().any(|r| r.end > n) {
+            self.part_slots = vec![0..0; PAIR_PARTS];
+        }
         let (acc_force, acc_torque) = (&self.acc_force, &self.acc_torque);
+        let part_slots = &self.part_slots;
         let walls = &self.walls.list;
         let wall_mask = &self.wall_mask;
         let p = &mut self.particles;
@@ -482,15 +514,14 @@ impl World {
             };
             let i0 = r.start;
             // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
-            for (k, i) in r.clone().enumerate() {
-                let mut f = Vector::zeros();
-                let mut t: AngVector = ang_zero();
-                for q in 0..PAIR_PARTS {
-                    f += acc_force[q * n + i];
-                    t += acc_torque[q * n + i];
+            fo.fill(Vector::zeros());
+            to.fill(ang_zero());
+            for (q, slots) in part_slots.iter().enumerate() {
+                let (a, b) = (slots.start.max(i0), slots.end.min(r.end));
+                for i in a..b {
+                    fo[i - i0] += acc_force[q * n + i];
+                    to[i - i0] += acc_torque[q * n + i];
                 }
-                fo[k] = f;
-                to[k] = t;
             }
             // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
             for (k, i) in r.clone().enumerate() {
@@ -512,13 +543,9 @@ impl World {
                     );
                     fo[k] += fw;
                     to[k] += tw;
-                } else {
-                    if ws[k][0].wall != u32::MAX {
-                        ws[k] = [WallSpring::NONE; MAX_WALL_CONTACTS];
-                    }
-                    if let Some(wf) = wf.as_mut() {
-                        wf[k] = [WallForce::NONE; MAX_WALL_CONTACTS];
-                    }
+                } else if let Some(wf) = wf.as_mut() {
+                    // (Its wall springs were cleared when its mask became empty.)
+                    wf[k] = [WallForce::NONE; MAX_WALL_CONTACTS];
                 }
             }
             // Pass 3: gravity and the integrator's update.
@@ -648,6 +675,7 @@ impl World {
         self.forces_valid = s.forces_valid;
         self.two_step_started = s.two_step_started;
         self.lowest_y = Real::NEG_INFINITY;
+        self.pair_eta_for = None;
         let n = self.particles.len();
         self.chunk_flags.resize(chunk_count(n).max(1), false);
         if self.record_wall_forces {
@@ -726,11 +754,14 @@ struct PairOutput<'a> {
     force: &'a mut [Vector],
     acc_force: &'a mut [Vector],
     acc_torque: &'a mut [AngVector],
+    /// Slot of the first entry of `acc_force` and `acc_torque`.
+    slot0: usize,
 }
 
-/// Fixed parts the pair list is cut into (each with its own per-particle sums); at least the
-/// number of threads that share the pair loop.
-pub const PAIR_PARTS: usize = 2;
+/// Fixed parts the pair list is cut into, each with its own per-particle sums over the slots
+/// its pairs touch (a narrow band when particles are stored in spatial order); several per
+/// thread, so that a thread held up by the system does not hold up the step.
+pub const PAIR_PARTS: usize = 8;
 
 type PairKernel = fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
 
@@ -740,13 +771,28 @@ fn pair_kernel(inp: &PairInput, first: &[u32], second: &[u32], pair_eta: &[Real]
     let (pos, vel, omega, radius) = (inp.pos, inp.vel, inp.omega, inp.radius);
     let n_part = pos.len().min(vel.len()).min(omega.len()).min(radius.len());
     let len = first.len().min(second.len()).min(pair_eta.len());
-    let n_part = n_part.min(out.acc_force.len()).min(out.acc_torque.len());
     let (spring, force) = (&mut out.spring[..len], &mut out.force[..len]);
-    let (acc_f, acc_t) = (out.acc_force, out.acc_torque);
+    let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
+    let n_acc = acc_f.len().min(acc_t.len());
     // The list's slots are checked once here rather than at every load.
-    assert!(first.iter().chain(second).all(|&i| (i as usize) < n_part));
+    assert!(first
+        .iter()
+        .chain(second)
+        .all(|&i| (i as usize) < n_part && (i as usize).wrapping_sub(s0) < n_acc));
+    // The pairs come grouped by their first particle: its sums are kept in registers over its
+    // run of pairs and added once (no store-to-load chain through memory).
+    let mut cur = first.first().map_or(0, |&i| i as usize);
+    let (mut f_cur, mut t_cur) = (Vector::zeros(), ang_zero());
     for k in 0..len {
         let (i, j) = (first[k] as usize, second[k] as usize);
+        if i != cur {
+            // SAFETY: cur < n_part, asserted above.
+            unsafe {
+                *acc_f.get_unchecked_mut(cur - s0) += f_cur;
+                *acc_t.get_unchecked_mut(cur - s0) += t_cur;
+            }
+            (cur, f_cur, t_cur) = (i, Vector::zeros(), ang_zero());
+        }
         // SAFETY: i, j < n_part, asserted above.
         let (xi, xj, ri, rj) = unsafe {
             (
@@ -792,11 +838,18 @@ fn pair_kernel(inp: &PairInput, first: &[u32], second: &[u32], pair_eta: &[Real]
         // M = R F_s (paper, after eq. 18): the same torque per unit radius on both.
         let tq = tangent_torque(cf.ft, &n);
         // SAFETY: i, j < n_part, asserted above.
+        f_cur += cf.force;
+        t_cur += tq * ri;
         unsafe {
-            *acc_f.get_unchecked_mut(i) += cf.force;
-            *acc_f.get_unchecked_mut(j) -= cf.force;
-            *acc_t.get_unchecked_mut(i) += tq * ri;
-            *acc_t.get_unchecked_mut(j) += tq * rj;
+            *acc_f.get_unchecked_mut(j - s0) -= cf.force;
+            *acc_t.get_unchecked_mut(j - s0) += tq * rj;
+        }
+    }
+    if len > 0 {
+        // SAFETY: cur < n_part, asserted above.
+        unsafe {
+            *acc_f.get_unchecked_mut(cur - s0) += f_cur;
+            *acc_t.get_unchecked_mut(cur - s0) += t_cur;
         }
     }
 }
@@ -1034,6 +1087,7 @@ mod tests {
                         force: &mut force,
                         acc_force: &mut acc_f,
                         acc_torque: &mut acc_t,
+                        slot0: 0,
                     },
                 );
             }
