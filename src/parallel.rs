@@ -146,7 +146,7 @@ impl Team {
         let mut yielding = false;
         while s.done.load(Ordering::Acquire) < helpers {
             spins = spins.wrapping_add(1);
-            if !yielding && spins % 1024 == 0 && t0.elapsed() > SPIN {
+            if !yielding && spins.is_multiple_of(1024) && t0.elapsed() > SPIN {
                 yielding = true;
             }
             if yielding {
@@ -242,7 +242,7 @@ fn helper(s: Arc<Shared>, h: usize) {
                 return;
             }
             spins = spins.wrapping_add(1);
-            if spins % 1024 != 0 {
+            if !spins.is_multiple_of(1024) {
                 std::hint::spin_loop();
                 continue;
             }
