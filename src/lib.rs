@@ -16,6 +16,7 @@ pub mod grid;
 pub mod inflow;
 pub mod integrator;
 pub mod math;
+pub mod pair_kernel;
 pub mod parallel;
 pub mod particles;
 pub mod pressure;

@@ -18,8 +18,9 @@ use crate::grid::NeighbourList;
 use crate::integrator::{self, Integrator, TwoStep};
 use crate::math::{
     ang_cross, ang_zero, tangent_norm_squared, tangent_torque, tangent_zero, AngVector, Real,
-    Tangent, Vector, TANGENT_ZERO,
+    Vector,
 };
+use crate::pair_kernel::{self, PairInput, PairOutput, PAIR_PARTS};
 use crate::parallel::{chunk_count, SharedMut, Team};
 use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
@@ -394,7 +395,7 @@ impl World {
         self.acc_force.resize(PAIR_PARTS * n, Vector::zeros());
         self.acc_torque.resize(PAIR_PARTS * n, ang_zero());
         let p = &self.particles;
-        let kernel = pair_kernel_for_this_cpu();
+        let kernel = pair_kernel::for_this_cpu();
         let input = PairInput {
             law: self.pp,
             dt: self.dt,
@@ -737,172 +738,6 @@ impl World {
     }
 }
 
-/// What the pair kernel reads.
-struct PairInput<'a> {
-    law: ContactLaw,
-    dt: Real,
-    pos: &'a [Vector],
-    vel: &'a [Vector],
-    omega: &'a [AngVector],
-    radius: &'a [Real],
-}
-
-/// What the pair kernel writes: per pair of its part the spring and the force, and per
-/// particle the part's sums of force and torque.
-struct PairOutput<'a> {
-    spring: &'a mut [Tangent],
-    force: &'a mut [Vector],
-    acc_force: &'a mut [Vector],
-    acc_torque: &'a mut [AngVector],
-    /// Slot of the first entry of `acc_force` and `acc_torque`.
-    slot0: usize,
-}
-
-/// Fixed parts the pair list is cut into, each with its own per-particle sums over the slots
-/// its pairs touch (a narrow band when particles are stored in spatial order); several per
-/// thread, so that a thread held up by the system does not hold up the step.
-pub const PAIR_PARTS: usize = 8;
-
-type PairKernel = fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
-
-/// Contact forces of a run of pairs (paper eq. 4-10).
-#[inline(always)]
-fn pair_kernel(inp: &PairInput, first: &[u32], second: &[u32], pair_eta: &[Real], out: PairOutput) {
-    let (pos, vel, omega, radius) = (inp.pos, inp.vel, inp.omega, inp.radius);
-    let n_part = pos.len().min(vel.len()).min(omega.len()).min(radius.len());
-    let len = first.len().min(second.len()).min(pair_eta.len());
-    let (spring, force) = (&mut out.spring[..len], &mut out.force[..len]);
-    let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
-    let n_acc = acc_f.len().min(acc_t.len());
-    // The list's slots are checked once here rather than at every load.
-    assert!(first
-        .iter()
-        .chain(second)
-        .all(|&i| (i as usize) < n_part && (i as usize).wrapping_sub(s0) < n_acc));
-    // The pairs come grouped by their first particle: its sums are kept in registers over its
-    // run of pairs and added once (no store-to-load chain through memory).
-    let mut cur = first.first().map_or(0, |&i| i as usize);
-    let (mut f_cur, mut t_cur) = (Vector::zeros(), ang_zero());
-    for k in 0..len {
-        let (i, j) = (first[k] as usize, second[k] as usize);
-        if i != cur {
-            // SAFETY: cur < n_part, asserted above.
-            unsafe {
-                *acc_f.get_unchecked_mut(cur - s0) += f_cur;
-                *acc_t.get_unchecked_mut(cur - s0) += t_cur;
-            }
-            (cur, f_cur, t_cur) = (i, Vector::zeros(), ang_zero());
-        }
-        // SAFETY: i, j < n_part, asserted above.
-        let (xi, xj, ri, rj) = unsafe {
-            (
-                *pos.get_unchecked(i),
-                *pos.get_unchecked(j),
-                *radius.get_unchecked(i),
-                *radius.get_unchecked(j),
-            )
-        };
-        let d = xi - xj;
-        let sum = ri + rj;
-        let d2 = d.norm_squared();
-        if d2 >= sum * sum {
-            // Eq. 5 not met: no contact, and the spring is forgotten.
-            spring[k] = TANGENT_ZERO;
-            force[k] = Vector::zeros();
-            continue;
-        }
-        let (vi, vj, wi, wj) = unsafe {
-            (
-                *vel.get_unchecked(i),
-                *vel.get_unchecked(j),
-                *omega.get_unchecked(i),
-                *omega.get_unchecked(j),
-            )
-        };
-        let dist = d2.sqrt();
-        let n = d * (1.0 / dist);
-        let overlap = sum - dist;
-        // Eq. 7: relative velocity of the contact points, v_i + w_i x (-n r_i) minus
-        // v_j + w_j x (n r_j), i.e. (v_i - v_j) - (r_i w_i + r_j w_j) x n.
-        let v_rel = vi - vj - ang_cross(wi * ri + wj * rj, &n);
-        let cf = contact_force(
-            &inp.law,
-            &n,
-            overlap,
-            &v_rel,
-            pair_eta[k],
-            &mut spring[k],
-            inp.dt,
-        );
-        force[k] = cf.force;
-        // M = R F_s (paper, after eq. 18): the same torque per unit radius on both.
-        let tq = tangent_torque(cf.ft, &n);
-        // SAFETY: i, j < n_part, asserted above.
-        f_cur += cf.force;
-        t_cur += tq * ri;
-        unsafe {
-            *acc_f.get_unchecked_mut(j - s0) -= cf.force;
-            *acc_t.get_unchecked_mut(j - s0) += tq * rj;
-        }
-    }
-    if len > 0 {
-        // SAFETY: cur < n_part, asserted above.
-        unsafe {
-            *acc_f.get_unchecked_mut(cur - s0) += f_cur;
-            *acc_t.get_unchecked_mut(cur - s0) += t_cur;
-        }
-    }
-}
-
-fn pair_kernel_plain(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
-    pair_kernel(inp, a, b, e, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn pair_kernel_avx2(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
-    pair_kernel(inp, a, b, e, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn pair_kernel_avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
-    pair_kernel(inp, a, b, e, out)
-}
-
-/// The widest pair kernel this CPU runs (detected once), or the plain one when
-/// `SILOFLOW_SIMD=off`.
-fn pair_kernel_for_this_cpu() -> PairKernel {
-    static K: std::sync::OnceLock<PairKernel> = std::sync::OnceLock::new();
-    *K.get_or_init(|| pair_kernel_named(&std::env::var("SILOFLOW_SIMD").unwrap_or_default()))
-}
-
-/// The pair kernel for a lane width: "off" (plain), "avx2", "avx512", or anything else for the
-/// widest the CPU has.
-fn pair_kernel_named(name: &str) -> PairKernel {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let avx512 = std::arch::is_x86_feature_detected!("avx512f");
-        let avx2 = std::arch::is_x86_feature_detected!("avx2");
-        // SAFETY (the casts below): each variant is used only when the CPU has its feature.
-        let k512: PairKernel = |i, a, b, e, o| unsafe { pair_kernel_avx512(i, a, b, e, o) };
-        let k2: PairKernel = |i, a, b, e, o| unsafe { pair_kernel_avx2(i, a, b, e, o) };
-        match name {
-            "off" => pair_kernel_plain,
-            "avx2" if avx2 => k2,
-            "avx512" if avx512 => k512,
-            _ if avx512 => k512,
-            _ if avx2 => k2,
-            _ => pair_kernel_plain,
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = name;
-        pair_kernel_plain
-    }
-}
-
 /// Wall contacts of one particle (paper eq. 11-17) with the walls of `mask`. Returns the
 /// force on the particle and the torque, updates the particle's wall springs, and writes the
 /// forces on the walls to `rec` when the pressure is recorded.
@@ -1011,93 +846,4 @@ fn wall_contacts(
         *rec = recs;
     }
     (f, t)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::contact::Damping;
-    use crate::particles::{MassModel, ParticleInit};
-
-    /// A jammed random pile: every pair kernel variant this CPU runs gives the same bits.
-    #[test]
-    fn pair_kernel_variants_agree_bitwise() {
-        let mut p = Particles::default();
-        let mut rng = crate::fill::Rng::new(3);
-        for i in 0..40 {
-            for j in 0..40 {
-                let r = if (i + j) % 3 == 0 { 0.00375 } else { 0.003 };
-                let jitter = Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5) * 1e-3;
-                p.push(
-                    &ParticleInit {
-                        radius: r,
-                        pos: Vector::new(i as Real, j as Real) * 0.0066 + jitter,
-                        vel: Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5),
-                        omega: (rng.uniform() - 0.5) * 100.0,
-                        class: 0,
-                    },
-                    1033.0,
-                    MassModel::Sphere,
-                );
-            }
-        }
-        let law = ContactLaw {
-            kn: 2.8322e4,
-            ks: 2.574e4,
-            mu: 0.33,
-            damping: Damping::Gamma(8250.0),
-        };
-        let mut w = World::new(
-            p,
-            Walls::default(),
-            law,
-            law,
-            Vector::new(0.0, -9.81),
-            5e-6,
-            Integrator::VelocityVerlet,
-            0.0018,
-        );
-        w.rebuild();
-        w.update_pair_eta();
-        let m = w.nl.len();
-        assert!(w.nl.len() > 1000);
-        let run = |w: &World, name: &str| {
-            let mut spring: Vec<Tangent> =
-                (0..m).map(|k| (k as Real * 0.37).sin() * 1e-4).collect();
-            let mut force = vec![Vector::zeros(); m];
-            let n = w.particles.len();
-            let (mut acc_f, mut acc_t) = (vec![Vector::zeros(); n], vec![ang_zero(); n]);
-            let p = &w.particles;
-            let inp = PairInput {
-                law: w.pp,
-                dt: w.dt,
-                pos: &p.pos,
-                vel: &p.vel,
-                omega: &p.omega,
-                radius: &p.radius,
-            };
-            for _ in 0..3 {
-                pair_kernel_named(name)(
-                    &inp,
-                    &w.nl.first,
-                    &w.nl.second,
-                    &w.pair_eta,
-                    PairOutput {
-                        spring: &mut spring,
-                        force: &mut force,
-                        acc_force: &mut acc_f,
-                        acc_torque: &mut acc_t,
-                        slot0: 0,
-                    },
-                );
-            }
-            (spring, force, acc_f, acc_t)
-        };
-        let plain = run(&w, "off");
-        let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
-        assert!(touching > 100 && touching < m, "{touching} of {m} touching");
-        for name in ["avx2", "avx512", "best"] {
-            assert_eq!(run(&w, name), plain, "kernel {name}");
-        }
-    }
 }

@@ -1,0 +1,503 @@
+//! The pair contact kernel: the contact force of every listed pair (paper eq. 4-10) and its
+//! sums per particle, the hot loop of a step.
+//!
+//! One source of physics: [`generic`] is written against the dimension-generic math of
+//! [`crate::math`] and [`crate::contact::contact_force`], and serves every build. On x86-64
+//! CPUs with AVX-512 the 2-D build also has an explicit eight-lane version of the same
+//! arithmetic, operation for operation (no fused multiply-add, same order), so it gives the same
+//! values as the generic kernel (tested: `lanes_agree_with_the_generic_kernel`); it is chosen
+//! at run time, and `SILOFLOW_SIMD=off` forces the generic one.
+//!
+//! Sums: pairs come grouped by their first particle (CSR order). The first particle's force
+//! and torque are summed in registers over its run of pairs and added once; the second
+//! particle's are added as the pairs come. Each part of the list (see [`PAIR_PARTS`]) has its
+//! own sums, so the result does not depend on which thread ran which part.
+
+use crate::contact::{contact_force, ContactLaw};
+use crate::math::TANGENT_ZERO;
+use crate::math::{ang_cross, ang_zero, tangent_torque, AngVector, Real, Tangent, Vector};
+
+/// What the pair kernel reads.
+pub(crate) struct PairInput<'a> {
+    /// Particle-particle contact law.
+    pub law: ContactLaw,
+    /// Time step (s).
+    pub dt: Real,
+    /// Particle positions (m).
+    pub pos: &'a [Vector],
+    /// Particle velocities (m/s).
+    pub vel: &'a [Vector],
+    /// Particle angular velocities (rad/s).
+    pub omega: &'a [AngVector],
+    /// Particle radii (m).
+    pub radius: &'a [Real],
+}
+
+/// What the pair kernel writes: per pair of its part the spring and the force, and per
+/// particle the part's sums of force and torque.
+pub(crate) struct PairOutput<'a> {
+    /// Tangential spring per pair (m).
+    pub spring: &'a mut [Tangent],
+    /// Force on the first particle per pair (N).
+    pub force: &'a mut [Vector],
+    /// Sum of pair forces per particle (N), from slot `slot0` on.
+    pub acc_force: &'a mut [Vector],
+    /// Sum of pair torques per particle (N m), from slot `slot0` on.
+    pub acc_torque: &'a mut [AngVector],
+    /// Slot of the first entry of `acc_force` and `acc_torque`.
+    pub slot0: usize,
+}
+
+/// Fixed parts the pair list is cut into, each with its own per-particle sums over the slots
+/// its pairs touch (a narrow band when particles are stored in spatial order); several per
+/// thread, so that a thread held up by the system does not hold up the step.
+pub const PAIR_PARTS: usize = 8;
+
+/// A pair kernel: inputs, first and second slots of the pairs, their dashpot coefficients
+/// (N s/m), outputs.
+pub(crate) type PairKernel = fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
+
+/// The running sums of the current first particle.
+struct Run {
+    cur: usize,
+    f: Vector,
+    t: AngVector,
+}
+
+impl Run {
+    /// Adds one pair's force `f` (on i, minus on j) and torques `ti`, `tj` (N m).
+    ///
+    /// # Safety
+    /// `i - s0` and `j - s0` must index `acc_f` and `acc_t`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn add(
+        &mut self,
+        acc_f: &mut [Vector],
+        acc_t: &mut [AngVector],
+        s0: usize,
+        i: usize,
+        j: usize,
+        f: Vector,
+        ti: AngVector,
+        tj: AngVector,
+    ) {
+        if i != self.cur {
+            self.flush(acc_f, acc_t, s0);
+            (self.cur, self.f, self.t) = (i, Vector::zeros(), ang_zero());
+        }
+        self.f += f;
+        self.t += ti;
+        *acc_f.get_unchecked_mut(j - s0) -= f;
+        *acc_t.get_unchecked_mut(j - s0) += tj;
+    }
+
+    /// # Safety
+    /// `cur - s0` must index `acc_f` and `acc_t`.
+    #[inline(always)]
+    unsafe fn flush(&self, acc_f: &mut [Vector], acc_t: &mut [AngVector], s0: usize) {
+        *acc_f.get_unchecked_mut(self.cur - s0) += self.f;
+        *acc_t.get_unchecked_mut(self.cur - s0) += self.t;
+    }
+}
+
+/// Checks the slots once, so the loops can load without bounds checks. Returns the number of
+/// pairs.
+fn check(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: &PairOutput) -> usize {
+    let n_part = inp
+        .pos
+        .len()
+        .min(inp.vel.len())
+        .min(inp.omega.len())
+        .min(inp.radius.len());
+    let n_acc = out.acc_force.len().min(out.acc_torque.len());
+    let len = first.len();
+    assert!(second.len() == len && eta.len() == len);
+    assert!(out.spring.len() == len && out.force.len() == len);
+    let s0 = out.slot0;
+    assert!(first
+        .iter()
+        .chain(second)
+        .all(|&i| (i as usize) < n_part && (i as usize).wrapping_sub(s0) < n_acc));
+    len
+}
+
+/// One pair's contact (paper eq. 4-10): `None` when it does not touch (eq. 5: the spring is then
+/// forgotten), else the force on the first particle and the torque per unit radius.
+///
+/// # Safety
+/// `i` and `j` must index the input arrays.
+#[inline(always)]
+unsafe fn contact(
+    inp: &PairInput,
+    i: usize,
+    j: usize,
+    eta: Real,
+    spring: &mut Tangent,
+) -> Option<(Vector, AngVector)> {
+    let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
+    let d = *inp.pos.get_unchecked(i) - *inp.pos.get_unchecked(j);
+    let sum = ri + rj;
+    let d2 = d.norm_squared();
+    if d2 >= sum * sum {
+        return None;
+    }
+    let dist = d2.sqrt();
+    let n = d * (1.0 / dist);
+    let overlap = sum - dist;
+    // Eq. 7: relative velocity of the contact points, v_i + w_i x (-n r_i) minus
+    // v_j + w_j x (n r_j), i.e. (v_i - v_j) - (r_i w_i + r_j w_j) x n.
+    let w = *inp.omega.get_unchecked(i) * ri + *inp.omega.get_unchecked(j) * rj;
+    let v_rel = *inp.vel.get_unchecked(i) - *inp.vel.get_unchecked(j) - ang_cross(w, &n);
+    let cf = contact_force(&inp.law, &n, overlap, &v_rel, eta, spring, inp.dt);
+    // M = R F_s (paper, after eq. 18): the same torque per unit radius on both.
+    Some((cf.force, tangent_torque(cf.ft, &n)))
+}
+
+/// The kernel for every build (see the module text).
+#[inline(always)]
+fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: PairOutput) {
+    let len = check(inp, first, second, eta, &out);
+    let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
+    let mut run = Run {
+        cur: first.first().map_or(0, |&i| i as usize),
+        f: Vector::zeros(),
+        t: ang_zero(),
+    };
+    for k in 0..len {
+        let (i, j) = (first[k] as usize, second[k] as usize);
+        // SAFETY: slots checked above.
+        unsafe {
+            match contact(inp, i, j, eta[k], &mut out.spring[k]) {
+                None => {
+                    out.spring[k] = TANGENT_ZERO;
+                    out.force[k] = Vector::zeros();
+                }
+                Some((f, tq)) => {
+                    out.force[k] = f;
+                    let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
+                    run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
+                }
+            }
+        }
+    }
+    if len > 0 {
+        // SAFETY: cur is a checked slot.
+        unsafe { run.flush(acc_f, acc_t, s0) };
+    }
+}
+
+fn generic_plain(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+    generic(inp, a, b, e, out)
+}
+
+/// The generic kernel compiled for AVX-512 (wider registers, no other change).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn generic_avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+    generic(inp, a, b, e, out)
+}
+
+/// The explicit eight-lane 2-D kernel.
+#[cfg(all(target_arch = "x86_64", not(feature = "dim3")))]
+mod lanes {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    #[inline(always)]
+    unsafe fn neg(x: __m512d) -> __m512d {
+        _mm512_castsi512_pd(_mm512_xor_si512(
+            _mm512_castpd_si512(x),
+            _mm512_set1_epi64(i64::MIN),
+        ))
+    }
+
+    /// Eight pairs at a time, the same arithmetic as [`super::contact`] lane by lane; the tail
+    /// and the sums go through the scalar code.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn kernel(
+        inp: &PairInput,
+        first: &[u32],
+        second: &[u32],
+        eta: &[Real],
+        out: PairOutput,
+    ) {
+        let len = check(inp, first, second, eta, &out);
+        let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
+        let (spring, force) = (out.spring, out.force);
+        let mut run = Run {
+            cur: first.first().map_or(0, |&i| i as usize),
+            f: Vector::zeros(),
+            t: ang_zero(),
+        };
+        let law = inp.law;
+        let friction = law.has_friction();
+        let pos = inp.pos.as_ptr() as *const f64;
+        let vel = inp.vel.as_ptr() as *const f64;
+        let (omega, radius) = (inp.omega.as_ptr(), inp.radius.as_ptr());
+        let blocks = len / 8;
+        // SAFETY: all slots were checked by `check`; block loads stay below `len`.
+        unsafe {
+            let (kn, ks, mu, dt) = (
+                _mm512_set1_pd(law.kn),
+                _mm512_set1_pd(law.ks),
+                _mm512_set1_pd(law.mu),
+                _mm512_set1_pd(inp.dt),
+            );
+            let one = _mm512_set1_pd(1.0);
+            let lo = _mm512_setr_epi64(0, 8, 1, 9, 2, 10, 3, 11);
+            let hi = _mm512_setr_epi64(4, 12, 5, 13, 6, 14, 7, 15);
+            let (mut fx_a, mut fy_a, mut ti_a, mut tj_a) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+            for b in 0..blocks {
+                let k = b * 8;
+                let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
+                let jj = _mm256_loadu_si256(second.as_ptr().add(k) as *const __m256i);
+                let (i2, j2) = (_mm256_slli_epi32::<1>(ii), _mm256_slli_epi32::<1>(jj));
+                let xi = _mm512_i32gather_pd::<8>(i2, pos);
+                let yi = _mm512_i32gather_pd::<8>(i2, pos.add(1));
+                let xj = _mm512_i32gather_pd::<8>(j2, pos);
+                let yj = _mm512_i32gather_pd::<8>(j2, pos.add(1));
+                let ri = _mm512_i32gather_pd::<8>(ii, radius);
+                let rj = _mm512_i32gather_pd::<8>(jj, radius);
+                let dx = _mm512_sub_pd(xi, xj);
+                let dy = _mm512_sub_pd(yi, yj);
+                let sum = _mm512_add_pd(ri, rj);
+                let d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+                let touch = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(sum, sum));
+                if touch == 0 {
+                    for l in 0..8 {
+                        spring[k + l] = TANGENT_ZERO;
+                        force[k + l] = Vector::zeros();
+                    }
+                    continue;
+                }
+                let wi = _mm512_i32gather_pd::<8>(ii, omega);
+                let wj = _mm512_i32gather_pd::<8>(jj, omega);
+                let vxi = _mm512_i32gather_pd::<8>(i2, vel);
+                let vyi = _mm512_i32gather_pd::<8>(i2, vel.add(1));
+                let vxj = _mm512_i32gather_pd::<8>(j2, vel);
+                let vyj = _mm512_i32gather_pd::<8>(j2, vel.add(1));
+                let e = _mm512_loadu_pd(eta.as_ptr().add(k));
+                let s_old = _mm512_loadu_pd(spring.as_ptr().add(k));
+                let dist = _mm512_sqrt_pd(d2);
+                let inv = _mm512_div_pd(one, dist);
+                let nx = _mm512_mul_pd(dx, inv);
+                let ny = _mm512_mul_pd(dy, inv);
+                let overlap = _mm512_sub_pd(sum, dist);
+                let w = _mm512_add_pd(_mm512_mul_pd(wi, ri), _mm512_mul_pd(wj, rj));
+                // ang_cross(w, n) = (-w n_y, w n_x)
+                let vrx = _mm512_sub_pd(_mm512_sub_pd(vxi, vxj), _mm512_mul_pd(neg(w), ny));
+                let vry = _mm512_sub_pd(_mm512_sub_pd(vyi, vyj), _mm512_mul_pd(w, nx));
+                let vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
+                let fnn = _mm512_sub_pd(_mm512_mul_pd(kn, overlap), _mm512_mul_pd(e, vn));
+                let (ft, s_new) = if friction {
+                    let vt = _mm512_sub_pd(_mm512_mul_pd(nx, vry), _mm512_mul_pd(ny, vrx));
+                    let s = _mm512_add_pd(s_old, _mm512_mul_pd(vt, dt));
+                    let trial = _mm512_mul_pd(neg(s), ks);
+                    let cap = _mm512_mul_pd(mu, _mm512_abs_pd(fnn));
+                    let gt = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(trial, cap);
+                    let lt = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(trial, neg(cap));
+                    let c = _mm512_mask_blend_pd(lt, trial, neg(cap));
+                    let c = _mm512_mask_blend_pd(gt, c, cap);
+                    let slip = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(trial), cap);
+                    (c, _mm512_mask_blend_pd(slip, s, _mm512_div_pd(neg(c), ks)))
+                } else {
+                    (_mm512_setzero_pd(), s_old)
+                };
+                // F = n F_n + t F_t with t = (-n_y, n_x); torque per unit radius -F_t.
+                let fx = _mm512_add_pd(_mm512_mul_pd(nx, fnn), _mm512_mul_pd(neg(ny), ft));
+                let fy = _mm512_add_pd(_mm512_mul_pd(ny, fnn), _mm512_mul_pd(nx, ft));
+                let fx = _mm512_maskz_mov_pd(touch, fx);
+                let fy = _mm512_maskz_mov_pd(touch, fy);
+                let tq = _mm512_maskz_mov_pd(touch, neg(ft));
+                _mm512_storeu_pd(
+                    spring.as_mut_ptr().add(k),
+                    _mm512_maskz_mov_pd(touch, s_new),
+                );
+                let fp = force.as_mut_ptr().add(k) as *mut f64;
+                _mm512_storeu_pd(fp, _mm512_permutex2var_pd(fx, lo, fy));
+                _mm512_storeu_pd(fp.add(8), _mm512_permutex2var_pd(fx, hi, fy));
+                _mm512_storeu_pd(fx_a.as_mut_ptr(), fx);
+                _mm512_storeu_pd(fy_a.as_mut_ptr(), fy);
+                _mm512_storeu_pd(ti_a.as_mut_ptr(), _mm512_mul_pd(tq, ri));
+                _mm512_storeu_pd(tj_a.as_mut_ptr(), _mm512_mul_pd(tq, rj));
+                for l in 0..8 {
+                    if touch & (1 << l) != 0 {
+                        let (i, j) = (first[k + l] as usize, second[k + l] as usize);
+                        let f = Vector::new(fx_a[l], fy_a[l]);
+                        run.add(acc_f, acc_t, s0, i, j, f, ti_a[l], tj_a[l]);
+                    }
+                }
+            }
+            for k in blocks * 8..len {
+                let (i, j) = (first[k] as usize, second[k] as usize);
+                match contact(inp, i, j, eta[k], &mut spring[k]) {
+                    None => {
+                        spring[k] = TANGENT_ZERO;
+                        force[k] = Vector::zeros();
+                    }
+                    Some((f, tq)) => {
+                        force[k] = f;
+                        let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
+                        run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
+                    }
+                }
+            }
+            if len > 0 {
+                run.flush(acc_f, acc_t, s0);
+            }
+        }
+    }
+}
+
+/// The kernel this CPU runs best (detected once), or the one `SILOFLOW_SIMD` names.
+pub(crate) fn for_this_cpu() -> PairKernel {
+    static K: std::sync::OnceLock<PairKernel> = std::sync::OnceLock::new();
+    *K.get_or_init(|| named(&std::env::var("SILOFLOW_SIMD").unwrap_or_default()))
+}
+
+/// A kernel by name: "off" (generic, baseline instructions), "avx512-generic" (generic,
+/// compiled for AVX-512), "avx512" (explicit lanes, 2-D), or anything else for the best this
+/// CPU and build have. A name the CPU cannot run falls back to "off".
+pub(crate) fn named(name: &str) -> PairKernel {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            return generic_plain;
+        }
+        // SAFETY (below): the CPU has AVX-512F.
+        let gen512: PairKernel = |i, a, b, e, o| unsafe { generic_avx512(i, a, b, e, o) };
+        #[cfg(not(feature = "dim3"))]
+        let best: PairKernel = |i, a, b, e, o| unsafe { lanes::kernel(i, a, b, e, o) };
+        #[cfg(feature = "dim3")]
+        let best: PairKernel = gen512;
+        match name {
+            "off" => generic_plain,
+            "avx512-generic" => gen512,
+            _ => best,
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = name;
+        generic_plain
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::Damping;
+    use crate::grid::NeighbourList;
+    use crate::particles::{MassModel, ParticleInit, Particles};
+
+    /// A jammed random pile with random spins and springs large enough to slip.
+    fn pile() -> (Particles, NeighbourList) {
+        let mut p = Particles::default();
+        let mut rng = crate::fill::Rng::new(3);
+        for i in 0..40 {
+            for j in 0..40 {
+                let r = if (i + j) % 3 == 0 { 0.00375 } else { 0.003 };
+                let jitter = Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5) * 1e-3;
+                p.push(
+                    &ParticleInit {
+                        radius: r,
+                        pos: Vector::new(i as Real, j as Real) * 0.0066 + jitter,
+                        vel: Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5),
+                        omega: (rng.uniform() - 0.5) * 100.0,
+                        class: 0,
+                    },
+                    1033.0,
+                    MassModel::Sphere,
+                );
+            }
+        }
+        let mut nl = NeighbourList::new(0.0018);
+        nl.save_history(&p);
+        nl.build(&mut p);
+        (p, nl)
+    }
+
+    type Out = (Vec<Tangent>, Vec<Vector>, Vec<Vector>, Vec<AngVector>);
+
+    fn run(kernel: PairKernel, p: &Particles, nl: &NeighbourList, law: ContactLaw) -> Out {
+        let m = nl.len();
+        let eta: Vec<Real> = (0..m)
+            .map(|k| {
+                let (mi, mj) = (p.mass[nl.first[k] as usize], p.mass[nl.second[k] as usize]);
+                law.eta(mi * mj / (mi + mj))
+            })
+            .collect();
+        let mut spring: Vec<Tangent> = (0..m).map(|k| (k as Real * 0.37).sin() * 1e-4).collect();
+        let mut force = vec![Vector::zeros(); m];
+        let n = p.len();
+        let (mut acc_f, mut acc_t) = (vec![Vector::zeros(); n], vec![ang_zero(); n]);
+        let inp = PairInput {
+            law,
+            dt: 5e-6,
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+        };
+        // Three passes, so springs carry over; the list is cut in two parts like a step's.
+        for _ in 0..3 {
+            let h = m / 2;
+            let (s1, s2) = spring.split_at_mut(h);
+            let (f1, f2) = force.split_at_mut(h);
+            for (a, b, s, f) in [(0, h, s1, f1), (h, m, s2, f2)] {
+                kernel(
+                    &inp,
+                    &nl.first[a..b],
+                    &nl.second[a..b],
+                    &eta[a..b],
+                    PairOutput {
+                        spring: s,
+                        force: f,
+                        acc_force: &mut acc_f,
+                        acc_torque: &mut acc_t,
+                        slot0: 0,
+                    },
+                );
+            }
+        }
+        (spring, force, acc_f, acc_t)
+    }
+
+    #[test]
+    fn lanes_agree_with_the_generic_kernel() {
+        let (p, nl) = pile();
+        for mu in [0.33, 0.0] {
+            let law = ContactLaw {
+                kn: 2.8322e4,
+                ks: 2.574e4,
+                mu,
+                damping: Damping::Gamma(8250.0),
+            };
+            let plain = run(named("off"), &p, &nl, law);
+            let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
+            assert!(
+                touching > 100 && touching < nl.len(),
+                "{touching} of {}",
+                nl.len()
+            );
+            let slipping = (0..nl.len())
+                .filter(|&k| plain.1[k] != Vector::zeros())
+                .filter(|&k| {
+                    let fnn = plain.1[k].norm();
+                    mu > 0.0 && (plain.0[k] * law.ks).abs() >= 0.999 * mu * fnn / (1.0 + mu)
+                })
+                .count();
+            assert!(
+                mu == 0.0 || slipping > 10,
+                "only {slipping} contacts near the cap"
+            );
+            for name in ["avx512-generic", "avx512", "best"] {
+                assert!(
+                    run(named(name), &p, &nl, law) == plain,
+                    "kernel {name}, mu {mu}"
+                );
+            }
+        }
+    }
+}
