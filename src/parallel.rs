@@ -166,34 +166,23 @@ impl Team {
         }
     }
 
-    /// Runs `f(chunk, range)` on the consecutive chunks of `0..n` ([`CHUNK`] elements each),
-    /// shared out among the team's threads as they come free. `f` must write only to its own
-    /// chunk's elements (see [`SharedMut`]).
+    /// Runs `f(chunk, range)` on the consecutive chunks of `0..n` ([`CHUNK`] elements each).
+    /// Thread `t` of `T` takes the chunks `t C / T .. (t + 1) C / T` of the `C` chunks, always
+    /// the same ones for the same `n`, so that each thread keeps working on the particles (and
+    /// pairs) it worked on in the previous loop, whose data sit in its own cache. `f` must write
+    /// only to its own chunk's elements (see [`SharedMut`]).
     #[inline]
     pub fn for_each_chunk<F>(&self, n: usize, f: F)
     where
         F: Fn(usize, Range<usize>) + Sync,
     {
-        let chunks = n.div_ceil(CHUNK);
-        if self.size == 1 || chunks < 2 {
-            for c in 0..chunks {
-                f(c, c * CHUNK..((c + 1) * CHUNK).min(n));
-            }
-            return;
-        }
-        let next = AtomicUsize::new(0);
-        self.run(&|_| loop {
-            let c = next.fetch_add(1, Ordering::Relaxed);
-            if c >= chunks {
-                break;
-            }
-            f(c, c * CHUNK..((c + 1) * CHUNK).min(n));
+        self.for_each_index(n.div_ceil(CHUNK), |c| {
+            f(c, c * CHUNK..((c + 1) * CHUNK).min(n))
         });
     }
-}
 
-impl Team {
-    /// Runs `f(index)` for every index in `0..count`, shared out among the team's threads.
+    /// Runs `f(index)` for every index in `0..count`; thread `t` of `T` takes the indices
+    /// `t count / T .. (t + 1) count / T`, in order.
     pub fn for_each_index<F>(&self, count: usize, f: F)
     where
         F: Fn(usize) + Sync,
@@ -202,14 +191,8 @@ impl Team {
             (0..count).for_each(f);
             return;
         }
-        let next = AtomicUsize::new(0);
-        self.run(&|_| loop {
-            let c = next.fetch_add(1, Ordering::Relaxed);
-            if c >= count {
-                break;
-            }
-            f(c);
-        });
+        let size = self.size;
+        self.run(&|t| (t * count / size..(t + 1) * count / size).for_each(&f));
     }
 }
 
