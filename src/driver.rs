@@ -226,6 +226,8 @@ pub fn setup(scn: &Scenario) -> Scene {
             scn.fill.as_ref().map_or(1, |f| f.seed),
         )));
     }
+    // The force network view needs each pair's force; otherwise the step skips storing it.
+    w.record_pair_forces = scn.force_network;
     let pressure = scn.pressure.as_ref().map(|pc| {
         w.record_wall_forces = true;
         let walls: Vec<usize> = (0..w.walls.len())

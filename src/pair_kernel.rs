@@ -38,8 +38,8 @@ pub(crate) struct PairInput<'a> {
 pub(crate) struct PairOutput<'a> {
     /// Tangential spring per pair (m).
     pub spring: &'a mut [Tangent],
-    /// Force on the first particle per pair (N).
-    pub force: &'a mut [Vector],
+    /// Force on the first particle per pair (N), when kept (the force network).
+    pub force: Option<&'a mut [Vector]>,
     /// Sum of pair forces per particle (N), from slot `slot0` on.
     pub acc_force: &'a mut [Vector],
     /// Sum of pair torques per particle (N m), from slot `slot0` on.
@@ -55,7 +55,11 @@ pub const PAIR_PARTS: usize = 8;
 
 /// A pair kernel: inputs, first and second slots of the pairs, their dashpot coefficients
 /// (N s/m), outputs.
-pub(crate) type PairKernel = fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
+///
+/// # Safety
+/// Every slot in `first` and `second` must index the input arrays, and minus `slot0` the
+/// output sums; [`check_slots`] checks it (the world does at each rebuild).
+pub(crate) type PairKernel = unsafe fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
 
 /// The running sums of the current first particle.
 struct Run {
@@ -101,24 +105,27 @@ impl Run {
     }
 }
 
-/// Checks the slots once, so the loops can load without bounds checks. Returns the number of
-/// pairs.
-fn check(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: &PairOutput) -> usize {
-    let n_part = inp
-        .pos
-        .len()
-        .min(inp.vel.len())
-        .min(inp.omega.len())
-        .min(inp.radius.len());
-    let n_acc = out.acc_force.len().min(out.acc_torque.len());
-    let len = first.len();
-    assert!(second.len() == len && eta.len() == len);
-    assert!(out.spring.len() == len && out.force.len() == len);
-    let s0 = out.slot0;
-    assert!(first
+/// Whether every slot of `first` and `second` is below `n_part` and at or above `slot0` with
+/// `slot - slot0 < n_acc`: the kernels' precondition, checked once per neighbour-list build
+/// rather than at every load.
+pub(crate) fn check_slots(
+    first: &[u32],
+    second: &[u32],
+    n_part: usize,
+    slot0: usize,
+    n_acc: usize,
+) -> bool {
+    first
         .iter()
         .chain(second)
-        .all(|&i| (i as usize) < n_part && (i as usize).wrapping_sub(s0) < n_acc));
+        .all(|&i| (i as usize) < n_part && (i as usize).wrapping_sub(slot0) < n_acc)
+}
+
+/// The lengths every kernel checks (cheap); returns the number of pairs.
+fn check_lengths(first: &[u32], second: &[u32], eta: &[Real], out: &PairOutput) -> usize {
+    let len = first.len();
+    assert!(second.len() == len && eta.len() == len && out.spring.len() == len);
+    assert!(out.force.as_ref().is_none_or(|f| f.len() == len));
     len
 }
 
@@ -155,10 +162,14 @@ unsafe fn contact(
 }
 
 /// The kernel for every build (see the module text).
+///
+/// # Safety
+/// See [`PairKernel`].
 #[inline(always)]
-fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: PairOutput) {
-    let len = check(inp, first, second, eta, &out);
+unsafe fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: PairOutput) {
+    let len = check_lengths(first, second, eta, &out);
     let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
+    let mut force = out.force;
     let mut run = Run {
         cur: first.first().map_or(0, |&i| i as usize),
         f: Vector::zeros(),
@@ -166,15 +177,19 @@ fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: Pa
     };
     for k in 0..len {
         let (i, j) = (first[k] as usize, second[k] as usize);
-        // SAFETY: slots checked above.
+        // SAFETY: slots checked by the caller.
         unsafe {
             match contact(inp, i, j, eta[k], &mut out.spring[k]) {
                 None => {
                     out.spring[k] = TANGENT_ZERO;
-                    out.force[k] = Vector::zeros();
+                    if let Some(force) = force.as_mut() {
+                        force[k] = Vector::zeros();
+                    }
                 }
                 Some((f, tq)) => {
-                    out.force[k] = f;
+                    if let Some(force) = force.as_mut() {
+                        force[k] = f;
+                    }
                     let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
                     run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
                 }
@@ -187,14 +202,14 @@ fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: Pa
     }
 }
 
-fn generic_plain(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+unsafe fn generic_plain(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
     generic(inp, a, b, e, out)
 }
 
 /// The generic kernel compiled for AVX-512 (wider registers, no other change).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn generic_avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+unsafe fn generic_avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
     generic(inp, a, b, e, out)
 }
 
@@ -214,17 +229,20 @@ mod lanes {
 
     /// Eight pairs at a time, the same arithmetic as [`super::contact`] lane by lane; the tail
     /// and the sums go through the scalar code.
+    ///
+    /// # Safety
+    /// See [`PairKernel`]; the CPU must have AVX-512F.
     #[target_feature(enable = "avx512f")]
-    pub(super) fn kernel(
+    pub(super) unsafe fn kernel(
         inp: &PairInput,
         first: &[u32],
         second: &[u32],
         eta: &[Real],
         out: PairOutput,
     ) {
-        let len = check(inp, first, second, eta, &out);
+        let len = check_lengths(first, second, eta, &out);
         let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
-        let (spring, force) = (out.spring, out.force);
+        let (spring, mut force) = (out.spring, out.force);
         let mut run = Run {
             cur: first.first().map_or(0, |&i| i as usize),
             f: Vector::zeros(),
@@ -236,7 +254,7 @@ mod lanes {
         let vel = inp.vel.as_ptr() as *const f64;
         let (omega, radius) = (inp.omega.as_ptr(), inp.radius.as_ptr());
         let blocks = len / 8;
-        // SAFETY: all slots were checked by `check`; block loads stay below `len`.
+        // SAFETY: all slots were checked by the caller; block loads stay below `len`.
         unsafe {
             let (kn, ks, mu, dt) = (
                 _mm512_set1_pd(law.kn),
@@ -265,9 +283,9 @@ mod lanes {
                 let d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
                 let touch = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(sum, sum));
                 if touch == 0 {
-                    for l in 0..8 {
-                        spring[k + l] = TANGENT_ZERO;
-                        force[k + l] = Vector::zeros();
+                    spring[k..k + 8].fill(TANGENT_ZERO);
+                    if let Some(force) = force.as_mut() {
+                        force[k..k + 8].fill(Vector::zeros());
                     }
                     continue;
                 }
@@ -314,9 +332,11 @@ mod lanes {
                     spring.as_mut_ptr().add(k),
                     _mm512_maskz_mov_pd(touch, s_new),
                 );
-                let fp = force.as_mut_ptr().add(k) as *mut f64;
-                _mm512_storeu_pd(fp, _mm512_permutex2var_pd(fx, lo, fy));
-                _mm512_storeu_pd(fp.add(8), _mm512_permutex2var_pd(fx, hi, fy));
+                if let Some(force) = force.as_mut() {
+                    let fp = force.as_mut_ptr().add(k) as *mut f64;
+                    _mm512_storeu_pd(fp, _mm512_permutex2var_pd(fx, lo, fy));
+                    _mm512_storeu_pd(fp.add(8), _mm512_permutex2var_pd(fx, hi, fy));
+                }
                 _mm512_storeu_pd(fx_a.as_mut_ptr(), fx);
                 _mm512_storeu_pd(fy_a.as_mut_ptr(), fy);
                 _mm512_storeu_pd(ti_a.as_mut_ptr(), _mm512_mul_pd(tq, ri));
@@ -334,10 +354,14 @@ mod lanes {
                 match contact(inp, i, j, eta[k], &mut spring[k]) {
                     None => {
                         spring[k] = TANGENT_ZERO;
-                        force[k] = Vector::zeros();
+                        if let Some(force) = force.as_mut() {
+                            force[k] = Vector::zeros();
+                        }
                     }
                     Some((f, tq)) => {
-                        force[k] = f;
+                        if let Some(force) = force.as_mut() {
+                            force[k] = f;
+                        }
                         let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
                         run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
                     }
@@ -366,9 +390,9 @@ pub(crate) fn named(name: &str) -> PairKernel {
             return generic_plain;
         }
         // SAFETY (below): the CPU has AVX-512F.
-        let gen512: PairKernel = |i, a, b, e, o| unsafe { generic_avx512(i, a, b, e, o) };
+        let gen512: PairKernel = generic_avx512;
         #[cfg(not(feature = "dim3"))]
-        let best: PairKernel = |i, a, b, e, o| unsafe { lanes::kernel(i, a, b, e, o) };
+        let best: PairKernel = lanes::kernel;
         #[cfg(feature = "dim3")]
         let best: PairKernel = gen512;
         match name {
@@ -446,19 +470,23 @@ mod tests {
             let (s1, s2) = spring.split_at_mut(h);
             let (f1, f2) = force.split_at_mut(h);
             for (a, b, s, f) in [(0, h, s1, f1), (h, m, s2, f2)] {
-                kernel(
-                    &inp,
-                    &nl.first[a..b],
-                    &nl.second[a..b],
-                    &eta[a..b],
-                    PairOutput {
-                        spring: s,
-                        force: f,
-                        acc_force: &mut acc_f,
-                        acc_torque: &mut acc_t,
-                        slot0: 0,
-                    },
-                );
+                assert!(check_slots(&nl.first, &nl.second, n, 0, n));
+                // SAFETY: slots checked just above; the kernel matches this CPU.
+                unsafe {
+                    kernel(
+                        &inp,
+                        &nl.first[a..b],
+                        &nl.second[a..b],
+                        &eta[a..b],
+                        PairOutput {
+                            spring: s,
+                            force: Some(f),
+                            acc_force: &mut acc_f,
+                            acc_torque: &mut acc_t,
+                            slot0: 0,
+                        },
+                    )
+                };
             }
         }
         (spring, force, acc_f, acc_t)

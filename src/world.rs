@@ -105,6 +105,9 @@ pub struct World {
     pub team: Arc<Team>,
     /// Record every particle-wall force of the step in [`World::wall_forces`].
     pub record_wall_forces: bool,
+    /// Keep each pair's force in [`NeighbourList::force`] (for the force network view); off, the
+    /// step skips those stores and the list's forces are stale.
+    pub record_pair_forces: bool,
     /// Per particle slot, the wall forces of the last step (when recorded).
     pub wall_forces: Vec<[WallForce; MAX_WALL_CONTACTS]>,
     /// A rebuild is due before the next force evaluation.
@@ -158,6 +161,7 @@ impl World {
             steps: 0,
             team: Arc::new(Team::new(1)),
             record_wall_forces: false,
+            record_pair_forces: false,
             wall_forces: Vec::new(),
             needs_rebuild: true,
             wall_mask: Vec::new(),
@@ -366,6 +370,12 @@ impl World {
                     .effective_eta(self.pp.eta(m_eff), m_eff, self.dt),
             );
         }
+        // The kernels' precondition, once per list: every slot is a live particle.
+        let n = self.particles.len();
+        assert!(
+            crate::pair_kernel::check_slots(&self.nl.first, &self.nl.second, n, 0, n),
+            "the neighbour list does not match the particles (rebuild after changing them)"
+        );
         // The slots each part of the list touches.
         let m = self.nl.len();
         self.part_slots.clear();
@@ -406,6 +416,7 @@ impl World {
         };
         let (first, second, pair_eta) = (&self.nl.first, &self.nl.second, &self.pair_eta);
         let part_slots = &self.part_slots;
+        let record = self.record_pair_forces;
         let spring = SharedMut::new(&mut self.nl.spring);
         let force = SharedMut::new(&mut self.nl.force);
         let acc_f = SharedMut::new(&mut self.acc_force);
@@ -418,7 +429,7 @@ impl World {
             let out = unsafe {
                 PairOutput {
                     spring: spring.range(r.clone()),
-                    force: force.range(r.clone()),
+                    force: record.then(|| force.range(r.clone())),
                     acc_force: acc_f.range(acc.clone()),
                     acc_torque: acc_t.range(acc),
                     slot0: slots.start,
@@ -426,13 +437,17 @@ impl World {
             };
             out.acc_force.fill(Vector::zeros());
             out.acc_torque.fill(ang_zero());
-            kernel(
-                &input,
-                &first[r.clone()],
-                &second[r.clone()],
-                &pair_eta[r],
-                out,
-            );
+            // SAFETY: the slots were checked when the list was built (`update_pair_eta`) and
+            // lie in this part's band (`part_slots`); the kernel matches this CPU.
+            unsafe {
+                kernel(
+                    &input,
+                    &first[r.clone()],
+                    &second[r.clone()],
+                    &pair_eta[r],
+                    out,
+                )
+            };
         });
     }
 
@@ -728,12 +743,14 @@ impl World {
             .sum()
     }
 
-    /// Number of pairs currently touching.
+    /// Number of pairs currently touching (overlap > 0).
     pub fn contact_count(&self) -> usize {
-        self.nl
-            .force
-            .iter()
-            .filter(|f| **f != Vector::zeros())
+        let p = &self.particles;
+        (0..self.nl.len())
+            .filter(|&k| {
+                let (i, j) = (self.nl.first[k] as usize, self.nl.second[k] as usize);
+                (p.pos[i] - p.pos[j]).norm() < p.radius[i] + p.radius[j]
+            })
             .count()
     }
 }
