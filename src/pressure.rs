@@ -100,7 +100,7 @@ impl WallPressure {
     /// Bins the wall forces of the step just taken (needs `world.record_wall_forces`).
     pub fn accumulate(&mut self, world: &World) {
         let in_window = world.time >= self.window.0 && world.time <= self.window.1;
-        for rec in &world.wall_forces[..world.particles.len()] {
+        for rec in world.wall_force_records() {
             for r in rec.iter().take_while(|r| r.wall != u32::MAX) {
                 let k = self.slot[r.wall as usize];
                 if k == usize::MAX {

@@ -116,6 +116,8 @@ pub struct World {
     /// walls within r + skin at the last rebuild, plus every moving wall. Wall contacts are
     /// evaluated only for these (most particles have none).
     pub wall_mask: Vec<u64>,
+    /// Slots whose wall mask is not empty (the only ones with wall forces).
+    wall_candidates: Vec<u32>,
     /// Per listed pair, the dashpot coefficient the integrator applies (N s/m), from the
     /// pair's reduced mass; recomputed at rebuilds and when the law, dt or scheme change.
     pair_eta: Vec<Real>,
@@ -165,6 +167,7 @@ impl World {
             wall_forces: Vec::new(),
             needs_rebuild: true,
             wall_mask: Vec::new(),
+            wall_candidates: Vec::new(),
             pair_eta: Vec::new(),
             pair_eta_for: None,
             lowest_y: Real::NEG_INFINITY,
@@ -236,6 +239,8 @@ impl World {
         self.wall_mask.clear();
         if walls.len() > 64 {
             self.wall_mask.resize(p.len(), u64::MAX);
+            self.wall_candidates.clear();
+            self.wall_candidates.extend(0..p.len() as u32);
             return;
         }
         let moving: u64 = walls
@@ -252,12 +257,21 @@ impl World {
             }
             self.wall_mask.push(m);
         }
-        // A particle that can touch no wall until the next rebuild has no wall spring; the
-        // step then skips its walls without looking at its springs.
+        // A particle that can touch no wall until the next rebuild has no wall spring and no
+        // wall force; the step then skips it without touching either.
         let p = &mut self.particles;
+        let record = self.record_wall_forces && self.wall_forces.len() == p.len();
+        self.wall_candidates.clear();
         for (i, &m) in self.wall_mask.iter().enumerate() {
-            if m == 0 && p.wall_springs[i][0].wall != u32::MAX {
+            if m != 0 {
+                self.wall_candidates.push(i as u32);
+                continue;
+            }
+            if p.wall_springs[i][0].wall != u32::MAX {
                 p.wall_springs[i] = [WallSpring::NONE; MAX_WALL_CONTACTS];
+            }
+            if record && self.wall_forces[i][0].wall != u32::MAX {
+                self.wall_forces[i] = [WallForce::NONE; MAX_WALL_CONTACTS];
             }
         }
     }
@@ -559,10 +573,9 @@ impl World {
                     );
                     fo[k] += fw;
                     to[k] += tw;
-                } else if let Some(wf) = wf.as_mut() {
-                    // (Its wall springs were cleared when its mask became empty.)
-                    wf[k] = [WallForce::NONE; MAX_WALL_CONTACTS];
                 }
+                // (A particle with an empty mask had its wall springs and forces cleared when
+                // the mask was made.)
             }
             // Pass 3: gravity and the integrator's update.
             let mut moved = false;
@@ -608,6 +621,19 @@ impl World {
                 self.needs_rebuild = true;
             }
         }
+    }
+
+    /// The wall forces of the last step ([`World::record_wall_forces`]) of the particles that
+    /// may touch a wall; every other particle has none.
+    pub fn wall_force_records(&self) -> impl Iterator<Item = &[WallForce; MAX_WALL_CONTACTS]> {
+        let ok = self.wall_forces.len() == self.particles.len()
+            && self.wall_mask.len() == self.particles.len();
+        let all = if ok { 0 } else { self.wall_forces.len() };
+        self.wall_candidates
+            .iter()
+            .filter(move |_| ok)
+            .map(|&i| &self.wall_forces[i as usize])
+            .chain(self.wall_forces[..all].iter())
     }
 
     /// The active walls particle `i` may touch: those of its [`World::wall_mask`] when the mask
