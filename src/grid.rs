@@ -7,10 +7,18 @@
 //! carries its tangential spring (m), so contact history lives here; it is handed from the old
 //! list to the new one by the particles' ids, so it survives rebuilds and compaction.
 
-use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector};
+use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector, TANGENT_ZERO};
+use crate::parallel::{SharedMut, Team};
 use crate::particles::Particles;
 
 const NONE: u32 = u32::MAX;
+
+/// One thread's share of a build: per first particle the start of its pairs, and the seconds.
+#[derive(Clone, Debug, Default)]
+struct PairBuf {
+    start: Vec<u32>,
+    second: Vec<u32>,
+}
 
 /// Verlet half list of near pairs, with the contact history of each pair.
 #[derive(Clone, Debug, Default)]
@@ -27,13 +35,10 @@ pub struct NeighbourList {
     pub spring: Vec<Tangent>,
     /// Force on the first particle from the last evaluation (N).
     pub force: Vec<Vector>,
-    /// `rev_start[j]..rev_start[j + 1]` indexes `rev_pair`: pairs whose second particle is j.
-    pub rev_start: Vec<u32>,
-    /// Pair indices grouped by their second particle.
-    pub rev_pair: Vec<u32>,
     /// Number of builds so far.
     pub builds: u64,
     // --- grid scratch, kept between builds so a rebuild does not allocate once warm ---
+    bufs: Vec<PairBuf>,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
@@ -110,6 +115,11 @@ impl NeighbourList {
     /// Rebuilds the list for the particles' current positions, carrying the springs saved by
     /// [`NeighbourList::save_history`] over to the pairs that still exist.
     pub fn build(&mut self, p: &mut Particles) {
+        self.build_on(p, &Team::new(1));
+    }
+
+    /// [`NeighbourList::build`], with the pair search and the history shared out on `team`.
+    pub fn build_on(&mut self, p: &mut Particles, team: &Team) {
         let n = p.len();
         self.builds += 1;
         self.start.clear();
@@ -179,86 +189,133 @@ impl NeighbourList {
             self.cell_items[self.scratch[c] as usize] = i as u32;
             self.scratch[c] += 1;
         }
-        // Pairs, first particle by first particle; neighbour cells in a fixed order.
-        for i in 0..n {
-            self.start.push(self.first.len() as u32);
-            let xi = p.pos[i];
-            let ri = p.radius[i];
-            let ci = self.cell_of[i] as usize;
-            let mut coord = [0usize; 3];
-            let mut rem = ci;
+        // Pairs, first particle by first particle; neighbour cells in a fixed order. Thread t
+        // of the team lists the first particles t n / T .. (t + 1) n / T into its own buffer,
+        // and the buffers are joined in thread order: the same list on any number of threads.
+        // The 3^dim neighbour cells as offsets, and each dimension's stride (no division in
+        // the search loop).
+        let nb = 3usize.pow(dim as u32);
+        let mut stencil = [[0isize; 3]; 27];
+        for (o, st) in stencil.iter_mut().enumerate().take(nb) {
+            let mut oo = o;
+            for s in st.iter_mut().take(dim) {
+                *s = (oo % 3) as isize - 1;
+                oo /= 3;
+            }
+        }
+        let mut strides = [0usize; 3];
+        let mut stride = 1;
+        for d in 0..dim {
+            strides[d] = stride;
+            stride *= dims[d];
+        }
+        let cell_coord = |x: &Vector| -> [usize; 3] {
+            let mut c = [0usize; 3];
             for d in 0..dim {
-                coord[d] = rem % dims[d];
-                rem /= dims[d];
+                c[d] = (((x[d] - lo[d]) / cell) as usize).min(dims[d] - 1);
             }
-            let nb = 3usize.pow(dim as u32);
-            for o in 0..nb {
-                let mut idx = 0;
-                let mut stride = 1;
-                let mut ok = true;
-                let mut oo = o;
-                for d in 0..dim {
-                    let off = (oo % 3) as isize - 1;
-                    oo /= 3;
-                    let c = coord[d] as isize + off;
-                    if c < 0 || c >= dims[d] as isize {
-                        ok = false;
-                        break;
+            c
+        };
+        let threads = team.size();
+        self.bufs.resize_with(threads, PairBuf::default);
+        let bufs = SharedMut::new(&mut self.bufs);
+        let (cell_start, cell_items) = (&self.cell_start, &self.cell_items);
+        let skin = self.skin;
+        team.for_each_index(threads, |t| {
+            // SAFETY: buffer t belongs to index t alone.
+            let buf = unsafe { &mut bufs.range(t..t + 1)[0] };
+            buf.start.clear();
+            buf.second.clear();
+            // Local vectors (not behind the shared pointer), so that their lengths stay in
+            // registers.
+            let (mut start, mut second) = (
+                std::mem::take(&mut buf.start),
+                std::mem::take(&mut buf.second),
+            );
+            let mut cells = [(0usize, 0usize); 27];
+            for i in t * n / threads..(t + 1) * n / threads {
+                start.push(second.len() as u32);
+                let xi = p.pos[i];
+                let ri = p.radius[i];
+                let coord = cell_coord(&xi);
+                let (mut nc, mut total) = (0, 0);
+                for off in &stencil[..nb] {
+                    let mut idx = 0;
+                    let mut ok = true;
+                    for d in 0..dim {
+                        let c = coord[d] as isize + off[d];
+                        ok &= c >= 0 && c < dims[d] as isize;
+                        idx += c as usize * strides[d];
                     }
-                    idx += c as usize * stride;
-                    stride *= dims[d];
+                    if ok {
+                        let r = (cell_start[idx] as usize, cell_start[idx + 1] as usize);
+                        cells[nc] = r;
+                        nc += 1;
+                        total += r.1 - r.0;
+                    }
                 }
-                if !ok {
-                    continue;
+                // Branch-free: every candidate is written, and kept by advancing the length only
+                // when j > i and it is within the cut-off (both tests are unpredictable).
+                second.reserve(total);
+                let mut len = second.len();
+                let out = second.as_mut_ptr();
+                for &(a, b) in &cells[..nc] {
+                    for &j in &cell_items[a..b] {
+                        let ju = j as usize;
+                        let cut = ri + p.radius[ju] + skin;
+                        let keep = (ju > i) & ((p.pos[ju] - xi).norm_squared() < cut * cut);
+                        // SAFETY: capacity for every candidate was reserved above.
+                        unsafe { out.add(len).write(j) };
+                        len += keep as usize;
+                    }
                 }
-                for k in self.cell_start[idx]..self.cell_start[idx + 1] {
-                    let j = self.cell_items[k as usize] as usize;
-                    if j <= i {
-                        continue;
-                    }
-                    let cut = ri + p.radius[j] + self.skin;
-                    if (p.pos[j] - xi).norm_squared() < cut * cut {
-                        self.first.push(i as u32);
-                        self.second.push(j as u32);
-                    }
+                // SAFETY: the first `len` entries are initialised.
+                unsafe { second.set_len(len) };
+            }
+            (buf.start, buf.second) = (start, second);
+        });
+        for t in 0..threads {
+            let (lo, buf) = (t * n / threads, &self.bufs[t]);
+            let base = self.first.len() as u32;
+            for (k, &s0) in buf.start.iter().enumerate() {
+                self.start.push(base + s0);
+                let end = buf
+                    .start
+                    .get(k + 1)
+                    .copied()
+                    .unwrap_or(buf.second.len() as u32);
+                for _ in s0..end {
+                    self.first.push((lo + k) as u32);
                 }
             }
+            self.second.extend_from_slice(&buf.second);
         }
         self.start.push(self.first.len() as u32);
-        // Contact history by id: the pair may have been stored either way round.
-        for k in 0..self.first.len() {
-            let (a, b) = (p.id[self.first[k] as usize], p.id[self.second[k] as usize]);
-            let s = self
-                .old_spring_of(a, b)
-                .or_else(|| self.old_spring_of(b, a).map(tangent_reversed))
-                .unwrap_or_else(tangent_zero);
-            self.spring.push(s);
-        }
+        // Contact history by id (the pair may have been stored either way round), in parallel.
+        let m = self.first.len();
+        self.spring.resize(m, TANGENT_ZERO);
+        let mut spring = std::mem::take(&mut self.spring);
+        let out = SharedMut::new(&mut spring);
+        let this = &*self;
+        team.for_each_chunk(m, |_, r| {
+            // SAFETY: chunk ranges are disjoint.
+            let out = unsafe { out.range(r.clone()) };
+            for (o, k) in out.iter_mut().zip(r) {
+                let (a, b) = (p.id[this.first[k] as usize], p.id[this.second[k] as usize]);
+                *o = this
+                    .old_spring_of(a, b)
+                    .or_else(|| this.old_spring_of(b, a).map(tangent_reversed))
+                    .unwrap_or_else(tangent_zero);
+            }
+        });
+        self.spring = spring;
         self.finish_build(p);
     }
 
     fn finish_build(&mut self, p: &mut Particles) {
-        let n = p.len();
         let m = self.first.len();
         self.force.clear();
         self.force.resize(m, Vector::zeros());
-        // Reverse index: pairs grouped by second particle, in increasing pair order.
-        self.rev_start.clear();
-        self.rev_start.resize(n + 1, 0);
-        for &j in &self.second {
-            self.rev_start[j as usize + 1] += 1;
-        }
-        for j in 0..n {
-            self.rev_start[j + 1] += self.rev_start[j];
-        }
-        self.rev_pair.clear();
-        self.rev_pair.resize(m, 0);
-        self.scratch.clear();
-        self.scratch.extend_from_slice(&self.rev_start[..n]);
-        for (k, &j) in self.second.iter().enumerate() {
-            self.rev_pair[self.scratch[j as usize] as usize] = k as u32;
-            self.scratch[j as usize] += 1;
-        }
         p.pos_at_build.copy_from_slice(&p.pos);
     }
 

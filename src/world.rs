@@ -218,7 +218,7 @@ impl World {
     pub fn rebuild(&mut self) -> usize {
         self.nl.save_history(&self.particles);
         let removed = self.particles.compact();
-        self.nl.build(&mut self.particles);
+        self.nl.build_on(&mut self.particles, &self.team);
         let n = self.particles.len();
         if self.record_wall_forces {
             self.wall_forces
@@ -330,11 +330,18 @@ impl World {
                     om.range(r.clone()),
                 )
             };
+            let (f, t, im, ii, xb) = (
+                &f[r.clone()],
+                &t[r.clone()],
+                &im[r.clone()],
+                &ii[r.clone()],
+                &xb[r],
+            );
             let mut moved = false;
             let mut lowest = Real::INFINITY;
-            for (k, i) in r.enumerate() {
-                let acc = f[i] * im[i] + g;
-                let alpha = t[i] * ii[i];
+            for k in 0..x.len().min(f.len()) {
+                let acc = f[k] * im[k] + g;
+                let alpha = t[k] * ii[k];
                 integrator::verlet_kick_drift(
                     &mut x[k],
                     &mut v[k],
@@ -344,7 +351,7 @@ impl World {
                     alpha,
                     dt,
                 );
-                moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
+                moved |= (x[k] - xb[k]).norm_squared() > half_skin2;
                 lowest = lowest.min(x[k].y);
             }
             unsafe {
