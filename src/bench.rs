@@ -444,8 +444,8 @@ pub struct KernelTiming {
 }
 
 /// Times the step's kernels on a settled scene with `threads` threads: the neighbour rebuild
-/// (binning + pair list), the pair contact loop, the particle loop (gather, wall contacts,
-/// integration) and the Verlet kick-drift, each repeated `reps` times.
+/// (binning + pair list), the pair contact loop, the particle loop (pair sums and wall contacts,
+/// without the velocity update) and the Verlet kick-drift, each repeated `reps` times.
 pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming> {
     let mut sc = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
     sc.world.set_threads(threads);
@@ -473,7 +473,7 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
         });
         time("pair contacts", pairs, "pairs", &mut || w.pair_forces());
         time(
-            "particle loop (gather + walls + update)",
+            "particle loop (pair sums + walls)",
             n,
             "particles",
             &mut || w.particle_loop(false),

@@ -69,6 +69,15 @@ struct Run {
 }
 
 impl Run {
+    /// Empty sums for a run of pairs starting at `first[0]`.
+    fn new(first: &[u32]) -> Self {
+        Run {
+            cur: first.first().map_or(0, |&i| i as usize),
+            f: Vector::zeros(),
+            t: ang_zero(),
+        }
+    }
+
     /// Adds one pair's force `f` (on i, minus on j) and torques `ti`, `tj` (N m).
     ///
     /// # Safety
@@ -161,6 +170,43 @@ unsafe fn contact(
     Some((cf.force, tangent_torque(cf.ft, &n)))
 }
 
+/// Pair `k` of a run: its contact, spring, stored force (when kept) and sums.
+///
+/// # Safety
+/// See [`PairKernel`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn one_pair(
+    inp: &PairInput,
+    first: &[u32],
+    second: &[u32],
+    eta: &[Real],
+    k: usize,
+    spring: &mut [Tangent],
+    force: &mut Option<&mut [Vector]>,
+    run: &mut Run,
+    acc_f: &mut [Vector],
+    acc_t: &mut [AngVector],
+    s0: usize,
+) {
+    let (i, j) = (first[k] as usize, second[k] as usize);
+    match contact(inp, i, j, eta[k], &mut spring[k]) {
+        None => {
+            spring[k] = TANGENT_ZERO;
+            if let Some(force) = force.as_mut() {
+                force[k] = Vector::zeros();
+            }
+        }
+        Some((f, tq)) => {
+            if let Some(force) = force.as_mut() {
+                force[k] = f;
+            }
+            let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
+            run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
+        }
+    }
+}
+
 /// The kernel for every build (see the module text).
 ///
 /// # Safety
@@ -169,32 +215,15 @@ unsafe fn contact(
 unsafe fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: PairOutput) {
     let len = check_lengths(first, second, eta, &out);
     let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
-    let mut force = out.force;
-    let mut run = Run {
-        cur: first.first().map_or(0, |&i| i as usize),
-        f: Vector::zeros(),
-        t: ang_zero(),
-    };
+    let (spring, mut force) = (out.spring, out.force);
+    let mut run = Run::new(first);
     for k in 0..len {
-        let (i, j) = (first[k] as usize, second[k] as usize);
         // SAFETY: slots checked by the caller.
         unsafe {
-            match contact(inp, i, j, eta[k], &mut out.spring[k]) {
-                None => {
-                    out.spring[k] = TANGENT_ZERO;
-                    if let Some(force) = force.as_mut() {
-                        force[k] = Vector::zeros();
-                    }
-                }
-                Some((f, tq)) => {
-                    if let Some(force) = force.as_mut() {
-                        force[k] = f;
-                    }
-                    let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
-                    run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
-                }
-            }
-        }
+            one_pair(
+                inp, first, second, eta, k, spring, &mut force, &mut run, acc_f, acc_t, s0,
+            )
+        };
     }
     if len > 0 {
         // SAFETY: cur is a checked slot.
@@ -243,11 +272,7 @@ mod lanes {
         let len = check_lengths(first, second, eta, &out);
         let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
         let (spring, mut force) = (out.spring, out.force);
-        let mut run = Run {
-            cur: first.first().map_or(0, |&i| i as usize),
-            f: Vector::zeros(),
-            t: ang_zero(),
-        };
+        let mut run = Run::new(first);
         let law = inp.law;
         let friction = law.has_friction();
         let pos = inp.pos.as_ptr() as *const f64;
@@ -350,22 +375,9 @@ mod lanes {
                 }
             }
             for k in blocks * 8..len {
-                let (i, j) = (first[k] as usize, second[k] as usize);
-                match contact(inp, i, j, eta[k], &mut spring[k]) {
-                    None => {
-                        spring[k] = TANGENT_ZERO;
-                        if let Some(force) = force.as_mut() {
-                            force[k] = Vector::zeros();
-                        }
-                    }
-                    Some((f, tq)) => {
-                        if let Some(force) = force.as_mut() {
-                            force[k] = f;
-                        }
-                        let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
-                        run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
-                    }
-                }
+                one_pair(
+                    inp, first, second, eta, k, spring, &mut force, &mut run, acc_f, acc_t, s0,
+                );
             }
             if len > 0 {
                 run.flush(acc_f, acc_t, s0);

@@ -4,9 +4,9 @@
 //! 1. velocity Verlet only: kick and drift every particle (parallel over particles);
 //! 2. a neighbour-list rebuild if any particle moved more than half the skin (or particles
 //!    were flagged for removal, which are compacted away first);
-//! 3. the pair loop: every listed pair's contact force (paper eq. 4-10), parallel over pairs,
-//!    each pair writing only its own slot;
-//! 4. the particle loop: gather pair forces in a fixed order, add the wall contacts (eq. 11-17)
+//! 3. the pair loop ([`crate::pair_kernel`]): every listed pair's contact force (paper
+//!    eq. 4-10), the list cut into fixed parts that each sum their pairs' forces per particle;
+//! 4. the particle loop: add the parts' sums in part order, the wall contacts (eq. 11-17)
 //!    and gravity, then the integrator's update (eq. 25-26 or Verlet), parallel over particles.
 //!
 //! The step takes no lock, allocates nothing once the buffers are warm, and gives bitwise the
