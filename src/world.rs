@@ -121,7 +121,7 @@ pub struct World {
     /// Per listed pair, the dashpot coefficient the integrator applies (N s/m), from the
     /// pair's reduced mass; recomputed at rebuilds and when the law, dt or scheme change.
     pair_eta: Vec<Real>,
-    pair_eta_for: Option<(ContactLaw, Real, Integrator, u64)>,
+    pairs_prepared_for: Option<(ContactLaw, Real, Integrator, u64)>,
     /// Per pair part and particle slot, the summed pair forces (N) and torques (N m) of the
     /// last evaluation: part `q` covers slots `q n .. (q + 1) n` (see [`PAIR_PARTS`]).
     acc_force: Vec<Vector>,
@@ -169,7 +169,7 @@ impl World {
             wall_mask: Vec::new(),
             wall_candidates: Vec::new(),
             pair_eta: Vec::new(),
-            pair_eta_for: None,
+            pairs_prepared_for: None,
             lowest_y: Real::NEG_INFINITY,
             chunk_low: Vec::new(),
             acc_force: Vec::new(),
@@ -373,11 +373,12 @@ impl World {
         self.forces_valid = true;
     }
 
-    /// Recomputes the per-pair dashpot coefficients when the list, the law, dt or the scheme
-    /// changed since they were computed.
-    fn update_pair_eta(&mut self) {
+    /// Once per neighbour list (and again when the law, dt or the scheme change): the per-pair
+    /// dashpot coefficients, the check that every listed slot is a live particle (the pair
+    /// kernels' precondition), and the band of slots each part of the list touches.
+    fn prepare_pairs(&mut self) {
         let key = (self.pp, self.dt, self.integrator, self.nl.builds);
-        if self.pair_eta_for == Some(key) && self.pair_eta.len() == self.nl.len() {
+        if self.pairs_prepared_for == Some(key) && self.pair_eta.len() == self.nl.len() {
             return;
         }
         let p = &self.particles;
@@ -410,7 +411,7 @@ impl World {
                 .map_or(0, |j| j as usize + 1);
             self.part_slots.push(lo..hi.max(lo));
         }
-        self.pair_eta_for = Some(key);
+        self.pairs_prepared_for = Some(key);
     }
 
     /// Contact force of every listed pair (paper eq. 4-10), summed per particle.
@@ -420,7 +421,7 @@ impl World {
     /// order. The cut depends only on the list, so the sums are bitwise the same on any number
     /// of threads, and no thread waits on another's particles.
     pub fn pair_forces(&mut self) {
-        self.update_pair_eta();
+        self.prepare_pairs();
         let m = self.nl.len();
         let n = self.particles.len();
         self.acc_force.resize(PAIR_PARTS * n, Vector::zeros());
@@ -458,7 +459,7 @@ impl World {
             };
             out.acc_force.fill(Vector::zeros());
             out.acc_torque.fill(ang_zero());
-            // SAFETY: the slots were checked when the list was built (`update_pair_eta`) and
+            // SAFETY: the slots were checked when the list was built (`prepare_pairs`) and
             // lie in this part's band (`part_slots`); the kernel matches this CPU.
             unsafe {
                 kernel(
@@ -724,7 +725,7 @@ impl World {
         self.forces_valid = s.forces_valid;
         self.two_step_started = s.two_step_started;
         self.lowest_y = Real::NEG_INFINITY;
-        self.pair_eta_for = None;
+        self.pairs_prepared_for = None;
         let n = self.particles.len();
         self.chunk_flags.resize(chunk_count(n).max(1), false);
         if self.record_wall_forces {
