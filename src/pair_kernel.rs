@@ -49,8 +49,8 @@ pub(crate) struct PairOutput<'a> {
 }
 
 /// Fixed parts the pair list is cut into, each with its own per-particle sums over the slots
-/// its pairs touch (a narrow band when particles are stored in spatial order); several per
-/// thread, so that a thread held up by the system does not hold up the step.
+/// its pairs touch (a narrow band when particles are stored in spatial order). The cut, not the
+/// thread count, fixes the order of the sums; thread t of T runs the parts t P / T .. (t + 1) P / T.
 pub const PAIR_PARTS: usize = 8;
 
 /// A pair kernel: inputs, first and second slots of the pairs, their dashpot coefficients

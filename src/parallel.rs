@@ -8,7 +8,9 @@
 //! allocated per loop.
 //!
 //! Every parallel loop of the step writes only per-element results (plus per-chunk "any"
-//! flags), so results are bitwise identical on any number of threads and for any chunk size.
+//! flags and minima), so results are bitwise identical on any number of threads. Loops are
+//! split statically: thread t always runs the same share, so it works on the particles whose
+//! data it touched in the previous loop.
 //! [`SharedMut`] hands each chunk a mutable view of its own sub-range of an array.
 
 use std::cell::UnsafeCell;
