@@ -439,13 +439,15 @@ pub struct KernelTiming {
     pub elements: usize,
     /// What an element is.
     pub unit: &'static str,
-    /// Mean time per call (s).
+    /// Time per call (s): the mean over the fastest of ten batches of calls (the machine's
+    /// other load only ever adds time).
     pub seconds: Real,
 }
 
 /// Times the step's kernels on a settled scene with `threads` threads: the neighbour rebuild
 /// (binning + pair list), the pair contact loop, the particle loop (pair sums and wall contacts,
-/// without the velocity update) and the Verlet kick-drift, each repeated `reps` times.
+/// without the velocity update) and the Verlet kick-drift, each in ten batches of `reps / 10`
+/// calls.
 pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming> {
     let mut sc = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
     sc.world.set_threads(threads);
@@ -456,15 +458,20 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
         let mut out = Vec::new();
         let mut time = |name, elements, unit, f: &mut dyn FnMut()| {
             f();
-            let t = Instant::now();
-            for _ in 0..reps {
-                f();
+            let batch = reps.div_ceil(10).max(1);
+            let mut best = Real::INFINITY;
+            for _ in 0..10 {
+                let t = Instant::now();
+                for _ in 0..batch {
+                    f();
+                }
+                best = best.min(t.elapsed().as_secs_f64() / batch as Real);
             }
             out.push(KernelTiming {
                 name,
                 elements,
                 unit,
-                seconds: t.elapsed().as_secs_f64() / reps as Real,
+                seconds: best,
             });
         };
         let pairs = w.nl.len();

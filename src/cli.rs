@@ -75,9 +75,12 @@ enum BenchCommand {
         /// Scenario (default: scenarios/bench_reference.toml).
         #[arg(default_value = "scenarios/bench_reference.toml")]
         scenario: PathBuf,
-        /// Repetitions per kernel.
+        /// Calls per kernel (in ten batches; the fastest batch's mean is reported).
         #[arg(long, default_value_t = 200)]
         reps: usize,
+        /// Thread counts to time, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+        threads: Vec<usize>,
     },
     /// Restitution sweep, Beverloo fit, Janssen column; writes validation.md.
     Validate {
@@ -228,13 +231,17 @@ fn bench(what: BenchCommand) -> i32 {
                 }
             }
         }
-        BenchCommand::Kernels { scenario, reps } => {
+        BenchCommand::Kernels {
+            scenario,
+            reps,
+            threads,
+        } => {
             let scn = match Scenario::from_path(&scenario) {
                 Ok(s) => s,
                 Err(e) => return fail_scenario(e),
             };
             println!("| kernel | threads | elements | time per call (us) | elements per s |\n|---|---|---|---|---|");
-            for threads in [1, 2] {
+            for threads in threads {
                 for k in crate::bench::kernels(&scn, threads, reps) {
                     println!(
                         "| {} | {threads} | {} {} | {:.1} | {:.3e} |",

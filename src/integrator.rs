@@ -172,6 +172,147 @@ pub fn verlet_kick(v: &mut Vector, omega: &mut AngVector, acc: Vector, alpha: An
     *omega += alpha * (0.5 * dt);
 }
 
+/// One run of consecutive particles for the slice-level Verlet passes: the state it updates
+/// and the force, torque and inverse mass / inertia it reads (all the same length).
+pub struct VerletRun<'a> {
+    /// Positions (m).
+    pub x: &'a mut [Vector],
+    /// Velocities (m/s).
+    pub v: &'a mut [Vector],
+    /// Rotations (rad).
+    pub rot: &'a mut [AngVector],
+    /// Angular velocities (rad/s).
+    pub omega: &'a mut [AngVector],
+    /// Forces (N).
+    pub force: &'a [Vector],
+    /// Torques (N m).
+    pub torque: &'a [AngVector],
+    /// Inverse masses (1/kg).
+    pub inv_mass: &'a [Real],
+    /// Inverse moments of inertia (1/(kg m^2)).
+    pub inv_inertia: &'a [Real],
+}
+
+/// What [`verlet_kick_drift_run`] reports of its run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriftReport {
+    /// Some particle ended farther than the limit from its reference position.
+    pub moved: bool,
+    /// The lowest centre height y after the drift (m).
+    pub lowest: Real,
+}
+
+/// [`verlet_kick_drift`] over a run, with acceleration `force / m + g`, comparing each new
+/// position with `x_ref` (squared distance against `limit2`, m^2). The same arithmetic, particle
+/// by particle, as the single-particle function; written over equal-length slices without
+/// branches so that it vectorises, and compiled for AVX-512 where the CPU has it (no fused
+/// multiply-add: bitwise the same results).
+pub fn verlet_kick_drift_run(
+    r: VerletRun,
+    x_ref: &[Vector],
+    g: Vector,
+    dt: Real,
+    limit2: Real,
+) -> DriftReport {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F.
+            return unsafe { kick_drift_avx512(r, x_ref, g, dt, limit2) };
+        }
+    }
+    kick_drift_body(r, x_ref, g, dt, limit2)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn kick_drift_avx512(
+    r: VerletRun,
+    x_ref: &[Vector],
+    g: Vector,
+    dt: Real,
+    limit2: Real,
+) -> DriftReport {
+    kick_drift_body(r, x_ref, g, dt, limit2)
+}
+
+#[inline(always)]
+fn kick_drift_body(
+    r: VerletRun,
+    x_ref: &[Vector],
+    g: Vector,
+    dt: Real,
+    limit2: Real,
+) -> DriftReport {
+    let m = r.x.len();
+    let (v, rot, om) = (&mut r.v[..m], &mut r.rot[..m], &mut r.omega[..m]);
+    let (f, t, im, ii, xr) = (
+        &r.force[..m],
+        &r.torque[..m],
+        &r.inv_mass[..m],
+        &r.inv_inertia[..m],
+        &x_ref[..m],
+    );
+    let x = r.x;
+    let mut moved = 0u8;
+    let mut lowest = Real::INFINITY;
+    for k in 0..m {
+        let acc = f[k] * im[k] + g;
+        let alpha = t[k] * ii[k];
+        verlet_kick_drift(
+            &mut x[k],
+            &mut v[k],
+            &mut rot[k],
+            &mut om[k],
+            acc,
+            alpha,
+            dt,
+        );
+        moved |= ((x[k] - xr[k]).norm_squared() > limit2) as u8;
+        lowest = lowest.min(x[k].y);
+    }
+    DriftReport {
+        moved: moved != 0,
+        lowest,
+    }
+}
+
+/// [`verlet_kick`] over a run (positions and rotations untouched), acceleration
+/// `force / m + g`; vectorised and dispatched like [`verlet_kick_drift_run`].
+pub fn verlet_kick_run(r: VerletRun, g: Vector, dt: Real) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F.
+            return unsafe { kick_avx512(r, g, dt) };
+        }
+    }
+    kick_body(r, g, dt)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn kick_avx512(r: VerletRun, g: Vector, dt: Real) {
+    kick_body(r, g, dt)
+}
+
+#[inline(always)]
+fn kick_body(r: VerletRun, g: Vector, dt: Real) {
+    let m = r.v.len();
+    let (v, om) = (r.v, &mut r.omega[..m]);
+    let (f, t, im, ii) = (
+        &r.force[..m],
+        &r.torque[..m],
+        &r.inv_mass[..m],
+        &r.inv_inertia[..m],
+    );
+    for k in 0..m {
+        let acc = f[k] * im[k] + g;
+        let alpha = t[k] * ii[k];
+        verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
+    }
+}
+
 /// State of one particle for the two-step schemes: current (n) and previous (n-1).
 pub struct TwoStep<'a> {
     /// Position z(n) (m).

@@ -278,6 +278,12 @@ mod lanes {
         let pos = inp.pos.as_ptr() as *const f64;
         let vel = inp.vel.as_ptr() as *const f64;
         let (omega, radius) = (inp.omega.as_ptr(), inp.radius.as_ptr());
+        let n_part = inp
+            .pos
+            .len()
+            .min(inp.vel.len())
+            .min(inp.omega.len())
+            .min(inp.radius.len());
         let blocks = len / 8;
         // SAFETY: all slots were checked by the caller; block loads stay below `len`.
         unsafe {
@@ -296,11 +302,39 @@ mod lanes {
                 let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
                 let jj = _mm256_loadu_si256(second.as_ptr().add(k) as *const __m256i);
                 let (i2, j2) = (_mm256_slli_epi32::<1>(ii), _mm256_slli_epi32::<1>(jj));
-                let xi = _mm512_i32gather_pd::<8>(i2, pos);
-                let yi = _mm512_i32gather_pd::<8>(i2, pos.add(1));
+                // A block's first particles (the list is grouped by them) usually lie within
+                // eight consecutive slots from the block's first one: then their data come from
+                // a window of eight slots (plain loads and a permute) instead of a gather.
+                let i0 = first[k] as usize;
+                let iw = _mm512_cvtepu32_epi64(_mm256_sub_epi32(ii, _mm256_set1_epi32(i0 as i32)));
+                let window =
+                    i0 + 8 <= n_part && _mm512_cmplt_epu64_mask(iw, _mm512_set1_epi64(8)) == 0xff;
+                let iw2 = _mm512_slli_epi64::<1>(iw);
+                // Component `c` (0: x, 1: y) of a 2-vector array, per first particle.
+                let pair_of = |base: *const f64, c: i32| {
+                    if window {
+                        let w = base.add(2 * i0);
+                        _mm512_permutex2var_pd(
+                            _mm512_loadu_pd(w),
+                            _mm512_add_epi64(iw2, _mm512_set1_epi64(c as i64)),
+                            _mm512_loadu_pd(w.add(8)),
+                        )
+                    } else {
+                        _mm512_i32gather_pd::<8>(i2, base.add(c as usize))
+                    }
+                };
+                let one_of = |base: *const f64| {
+                    if window {
+                        _mm512_permutexvar_pd(iw, _mm512_loadu_pd(base.add(i0)))
+                    } else {
+                        _mm512_i32gather_pd::<8>(ii, base)
+                    }
+                };
+                let xi = pair_of(pos, 0);
+                let yi = pair_of(pos, 1);
                 let xj = _mm512_i32gather_pd::<8>(j2, pos);
                 let yj = _mm512_i32gather_pd::<8>(j2, pos.add(1));
-                let ri = _mm512_i32gather_pd::<8>(ii, radius);
+                let ri = one_of(radius);
                 let rj = _mm512_i32gather_pd::<8>(jj, radius);
                 let dx = _mm512_sub_pd(xi, xj);
                 let dy = _mm512_sub_pd(yi, yj);
@@ -314,10 +348,10 @@ mod lanes {
                     }
                     continue;
                 }
-                let wi = _mm512_i32gather_pd::<8>(ii, omega);
+                let wi = one_of(omega);
                 let wj = _mm512_i32gather_pd::<8>(jj, omega);
-                let vxi = _mm512_i32gather_pd::<8>(i2, vel);
-                let vyi = _mm512_i32gather_pd::<8>(i2, vel.add(1));
+                let vxi = pair_of(vel, 0);
+                let vyi = pair_of(vel, 1);
                 let vxj = _mm512_i32gather_pd::<8>(j2, vel);
                 let vyj = _mm512_i32gather_pd::<8>(j2, vel.add(1));
                 let e = _mm512_loadu_pd(eta.as_ptr().add(k));
@@ -506,15 +540,21 @@ mod tests {
 
     #[test]
     fn lanes_agree_with_the_generic_kernel() {
-        let (p, nl) = pile();
-        for mu in [0.33, 0.0] {
+        let (p, built) = pile();
+        // The list as built (a block's first particles mostly within eight slots: the lane
+        // kernel's window loads) and the same pairs in reverse order (first particles falling:
+        // its gathers).
+        let mut reversed = built.clone();
+        reversed.first.reverse();
+        reversed.second.reverse();
+        for (nl, mu) in [(&built, 0.33), (&built, 0.0), (&reversed, 0.33)] {
             let law = ContactLaw {
                 kn: 2.8322e4,
                 ks: 2.574e4,
                 mu,
                 damping: Damping::Gamma(8250.0),
             };
-            let plain = run(named("off"), &p, &nl, law);
+            let plain = run(named("off"), &p, nl, law);
             let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
             assert!(
                 touching > 100 && touching < nl.len(),
@@ -534,7 +574,7 @@ mod tests {
             );
             for name in ["avx512-generic", "avx512", "best"] {
                 assert!(
-                    run(named(name), &p, &nl, law) == plain,
+                    run(named(name), &p, nl, law) == plain,
                     "kernel {name}, mu {mu}"
                 );
             }

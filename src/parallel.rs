@@ -19,8 +19,11 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
-/// Elements per chunk of a parallel loop.
-pub const CHUNK: usize = 512;
+/// Elements per chunk of a parallel loop. Small, so that the static split gives every thread
+/// nearly the same number of elements (with 512, 7,500 particles split 3,584 / 3,916 on two
+/// threads and the first waited 9 % of each loop); large enough that a chunk's vector loops
+/// run at full width and its overhead (one call) stays below 1 %.
+pub const CHUNK: usize = 64;
 
 /// Number of chunks [`Team::for_each_chunk`] makes of `n` elements.
 pub fn chunk_count(n: usize) -> usize {

@@ -15,7 +15,7 @@
 
 use crate::contact::{contact_force, ContactLaw};
 use crate::grid::NeighbourList;
-use crate::integrator::{self, Integrator, TwoStep};
+use crate::integrator::{self, Integrator, TwoStep, VerletRun};
 use crate::math::{
     ang_cross, ang_zero, tangent_norm_squared, tangent_torque, tangent_zero, AngVector, Real,
     Vector,
@@ -330,30 +330,23 @@ impl World {
                     om.range(r.clone()),
                 )
             };
-            let (f, t, im, ii, xb) = (
-                &f[r.clone()],
-                &t[r.clone()],
-                &im[r.clone()],
-                &ii[r.clone()],
+            let rep = integrator::verlet_kick_drift_run(
+                VerletRun {
+                    x,
+                    v,
+                    rot,
+                    omega: om,
+                    force: &f[r.clone()],
+                    torque: &t[r.clone()],
+                    inv_mass: &im[r.clone()],
+                    inv_inertia: &ii[r.clone()],
+                },
                 &xb[r],
+                g,
+                dt,
+                half_skin2,
             );
-            let mut moved = false;
-            let mut lowest = Real::INFINITY;
-            for k in 0..x.len().min(f.len()) {
-                let acc = f[k] * im[k] + g;
-                let alpha = t[k] * ii[k];
-                integrator::verlet_kick_drift(
-                    &mut x[k],
-                    &mut v[k],
-                    &mut rot[k],
-                    &mut om[k],
-                    acc,
-                    alpha,
-                    dt,
-                );
-                moved |= (x[k] - xb[k]).norm_squared() > half_skin2;
-                lowest = lowest.min(x[k].y);
-            }
+            let (moved, lowest) = (rep.moved, rep.lowest);
             unsafe {
                 flags.range(c..c + 1)[0] = moved;
                 low.range(c..c + 1)[0] = lowest;
@@ -589,11 +582,20 @@ impl World {
             let mut moved = false;
             let mut lowest = Real::INFINITY;
             if update && integ.is_verlet() {
-                for k in 0..fo.len() {
-                    let i = i0 + k;
-                    let (acc, alpha) = (fo[k] * im[i] + g, to[k] * ii[i]);
-                    integrator::verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
-                }
+                integrator::verlet_kick_run(
+                    VerletRun {
+                        x,
+                        v,
+                        rot,
+                        omega: om,
+                        force: fo,
+                        torque: to,
+                        inv_mass: &im[r.clone()],
+                        inv_inertia: &ii[r.clone()],
+                    },
+                    g,
+                    dt,
+                );
             } else if update {
                 for k in 0..fo.len() {
                     let i = i0 + k;
