@@ -49,7 +49,13 @@ pub struct NeighbourList {
     old_spring: Vec<Tangent>,
     old_slot_of_id: Vec<u32>,
     slot_of_id: Vec<u32>,
+    /// Buffers lent to [`Particles::permute`] by the spatial sort.
+    spare: Particles,
 }
+
+/// Every this many builds (counting from the first), the build first sorts the particles into
+/// cell order (see [`NeighbourList::build_on`]).
+pub const SORT_EVERY: u64 = 16;
 
 impl NeighbourList {
     /// An empty list with the given skin (m).
@@ -119,6 +125,13 @@ impl NeighbourList {
     }
 
     /// [`NeighbourList::build`], with the pair search and the history shared out on `team`.
+    ///
+    /// Spatial sort: at the first build and every [`SORT_EVERY`] builds after it, the particles
+    /// are first reordered into cell order (rows of cells, and by the old order within a cell;
+    /// [`Particles::permute`]), so that neighbours sit in nearby slots and the step's loops
+    /// read nearby memory however much the particles have mixed or been added. The springs
+    /// follow through the history, which is keyed by particle id. The rule depends only on the
+    /// build count, so runs stay bitwise the same on any thread count and when resumed.
     pub fn build_on(&mut self, p: &mut Particles, team: &Team) {
         let n = p.len();
         self.builds += 1;
@@ -126,12 +139,8 @@ impl NeighbourList {
         self.first.clear();
         self.second.clear();
         self.spring.clear();
-        self.slot_of_id.clear();
-        self.slot_of_id.resize(p.next_id as usize, NONE);
-        for (slot, &id) in p.id.iter().enumerate() {
-            self.slot_of_id[id as usize] = slot as u32;
-        }
         if n == 0 {
+            self.index_ids(p);
             self.start.push(0);
             self.finish_build(p);
             return;
@@ -189,6 +198,18 @@ impl NeighbourList {
             self.cell_items[self.scratch[c] as usize] = i as u32;
             self.scratch[c] += 1;
         }
+        if (self.builds - 1).is_multiple_of(SORT_EVERY) {
+            // Cell order: slot k takes the particle listed k-th by the counting sort.
+            p.permute(&self.cell_items, &mut self.spare);
+            for c in 0..ncell {
+                let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
+                self.cell_of[a..b].fill(c as u32);
+            }
+            for (k, item) in self.cell_items.iter_mut().enumerate() {
+                *item = k as u32;
+            }
+        }
+        self.index_ids(p);
         // Pairs, first particle by first particle; neighbour cells in a fixed order. Thread t
         // of the team lists the first particles t n / T .. (t + 1) n / T into its own buffer,
         // and the buffers are joined in thread order: the same list on any number of threads.
@@ -310,6 +331,15 @@ impl NeighbourList {
         });
         self.spring = spring;
         self.finish_build(p);
+    }
+
+    /// Maps each live particle's id to its slot.
+    fn index_ids(&mut self, p: &Particles) {
+        self.slot_of_id.clear();
+        self.slot_of_id.resize(p.next_id as usize, NONE);
+        for (slot, &id) in p.id.iter().enumerate() {
+            self.slot_of_id[id as usize] = slot as u32;
+        }
     }
 
     fn finish_build(&mut self, p: &mut Particles) {

@@ -223,6 +223,38 @@ impl Particles {
         removed
     }
 
+    /// Reorders the particles: slot k takes the particle now in slot `order[k]` (`order` is a
+    /// permutation of the slots). Every per-particle field moves, the wall springs with it;
+    /// `spare` lends its buffers (kept between calls, so a warm reorder allocates nothing).
+    pub fn permute(&mut self, order: &[u32], spare: &mut Particles) {
+        assert_eq!(order.len(), self.len(), "a permutation of every slot");
+        fn take<T: Copy>(v: &mut Vec<T>, spare: &mut Vec<T>, order: &[u32]) {
+            spare.clear();
+            spare.extend(order.iter().map(|&i| v[i as usize]));
+            std::mem::swap(v, spare);
+        }
+        take(&mut self.id, &mut spare.id, order);
+        take(&mut self.class, &mut spare.class, order);
+        take(&mut self.stratum, &mut spare.stratum, order);
+        take(&mut self.radius, &mut spare.radius, order);
+        take(&mut self.mass, &mut spare.mass, order);
+        take(&mut self.inv_mass, &mut spare.inv_mass, order);
+        take(&mut self.inv_inertia, &mut spare.inv_inertia, order);
+        take(&mut self.pos, &mut spare.pos, order);
+        take(&mut self.vel, &mut spare.vel, order);
+        take(&mut self.rot, &mut spare.rot, order);
+        take(&mut self.omega, &mut spare.omega, order);
+        take(&mut self.force, &mut spare.force, order);
+        take(&mut self.torque, &mut spare.torque, order);
+        take(&mut self.prev_pos, &mut spare.prev_pos, order);
+        take(&mut self.prev_vel, &mut spare.prev_vel, order);
+        take(&mut self.prev_rot, &mut spare.prev_rot, order);
+        take(&mut self.prev_omega, &mut spare.prev_omega, order);
+        take(&mut self.pos_at_build, &mut spare.pos_at_build, order);
+        take(&mut self.remove, &mut spare.remove, order);
+        take(&mut self.wall_springs, &mut spare.wall_springs, order);
+    }
+
     /// Translational plus rotational kinetic energy (J).
     pub fn kinetic_energy(&self) -> Real {
         let mut e = 0.0;

@@ -78,9 +78,9 @@ fn contact_springs_survive_a_rebuild_keyed_by_ids() {
         .collect();
     assert!(!before.is_empty());
     // Remove one particle so slots shift, then rebuild.
+    let removed_id = w.particles.id[0];
     w.remove_particle(0);
     w.rebuild();
-    let removed_id = 0;
     let mut found = 0;
     for (a, b, s) in before
         .iter()
@@ -99,6 +99,84 @@ fn contact_springs_survive_a_rebuild_keyed_by_ids() {
         found += 1;
     }
     assert!(found > 100);
+}
+
+#[test]
+fn spatial_sort_keeps_every_particle_and_spring() {
+    let mut w = settled_world(15000, 1);
+    let p = &w.particles;
+    let n = p.len();
+    let by_id = |p: &siloflow::particles::Particles, id: u32, slot_of: &dyn Fn(u32) -> usize| {
+        let s = slot_of(id);
+        (
+            p.pos[s],
+            p.vel[s],
+            p.omega[s],
+            p.radius[s],
+            p.wall_springs[s],
+        )
+    };
+    let ids = p.id.clone();
+    let before: Vec<_> = ids
+        .iter()
+        .map(|&id| by_id(p, id, &|id| w.nl.slot_of(id).unwrap()))
+        .collect();
+    let springs = |w: &World| {
+        let mut v: Vec<(u32, u32, u64)> = (0..w.nl.len())
+            .filter(|&k| w.nl.spring[k] != siloflow::math::TANGENT_ZERO)
+            .map(|k| {
+                let (a, b) = (
+                    w.particles.id[w.nl.first[k] as usize],
+                    w.particles.id[w.nl.second[k] as usize],
+                );
+                let s = w.nl.spring[k];
+                // The same pair either way round: smaller id first, spring seen from it.
+                if a < b {
+                    (a, b, s.to_bits())
+                } else {
+                    (b, a, siloflow::math::tangent_reversed(s).to_bits())
+                }
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let springs_before = springs(&w);
+    assert!(springs_before.len() > 100);
+    // Mix the slots up (as many insertions would), with the history saved first, then make
+    // the next build a sorting one.
+    w.nl.save_history(&w.particles);
+    let shuffle: Vec<u32> = (0..n as u64)
+        .map(|k| ((k * 7919) % n as u64) as u32)
+        .collect();
+    let mut spare = siloflow::particles::Particles::default();
+    w.particles.permute(&shuffle, &mut spare);
+    let spread = |w: &World| {
+        (0..w.nl.len())
+            .map(|k| (w.nl.second[k] - w.nl.first[k]) as f64)
+            .sum::<f64>()
+            / w.nl.len() as f64
+    };
+    w.nl.builds = (w.nl.builds / siloflow::grid::SORT_EVERY + 1) * siloflow::grid::SORT_EVERY;
+    w.nl.build(&mut w.particles);
+    // Every particle kept its state, and every contact its spring.
+    for (k, &id) in ids.iter().enumerate() {
+        let now = by_id(&w.particles, id, &|id| w.nl.slot_of(id).unwrap());
+        assert!(now == before[k], "particle id {id}");
+    }
+    assert_eq!(springs(&w), springs_before);
+    // The list is exact, and neighbours sit in nearby slots again (the shuffle put them about
+    // n / 3 apart).
+    let mut got: Vec<(u32, u32)> = (0..w.nl.len())
+        .map(|k| (w.nl.first[k], w.nl.second[k]))
+        .collect();
+    got.sort();
+    assert_eq!(got, brute_force_pairs(&w.particles, w.nl.skin));
+    assert!(
+        spread(&w) < 0.1 * n as f64,
+        "mean slot distance {}",
+        spread(&w)
+    );
 }
 
 #[test]
