@@ -43,11 +43,12 @@ pub struct NeighbourList {
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
     scratch: Vec<u32>,
-    // --- history of the previous list, keyed by particle id ---
+    // --- the previous list (its buffers, swapped out, not copied) and its slots by id ---
     old_start: Vec<u32>,
-    old_partner: Vec<u32>,
+    old_second: Vec<u32>,
     old_spring: Vec<Tangent>,
     old_slot_of_id: Vec<u32>,
+    history_saved: bool,
     slot_of_id: Vec<u32>,
     /// Buffers lent to [`Particles::permute`] by the spatial sort.
     spare: Particles,
@@ -77,26 +78,22 @@ impl NeighbourList {
     }
 
     /// Remembers the current list's springs by particle id, before the particles are compacted
-    /// or reordered. Call before [`NeighbourList::build`].
+    /// or reordered. Call before [`NeighbourList::build`]. The list's buffers are set aside as
+    /// they are (a swap, no copy), with the map from ids to the slots they index.
     pub fn save_history(&mut self, p: &Particles) {
+        if self.history_saved {
+            return;
+        }
         let n = p.len();
-        self.old_start.clear();
-        self.old_partner.clear();
-        self.old_spring.clear();
         if self.start.len() == n + 1 {
-            for i in 0..n {
-                self.old_start.push(self.old_partner.len() as u32);
-                for k in self.start[i] as usize..self.start[i + 1] as usize {
-                    let s = self.spring[k];
-                    if s != tangent_zero() {
-                        self.old_partner.push(p.id[self.second[k] as usize]);
-                        self.old_spring.push(s);
-                    }
-                }
-            }
-            self.old_start.push(self.old_partner.len() as u32);
+            std::mem::swap(&mut self.old_start, &mut self.start);
+            std::mem::swap(&mut self.old_second, &mut self.second);
+            std::mem::swap(&mut self.old_spring, &mut self.spring);
         } else {
+            self.old_start.clear();
             self.old_start.resize(n + 1, 0);
+            self.old_second.clear();
+            self.old_spring.clear();
         }
         std::mem::swap(&mut self.old_slot_of_id, &mut self.slot_of_id);
         // old_slot_of_id now maps id -> slot of the list just saved.
@@ -105,17 +102,29 @@ impl NeighbourList {
         for (slot, &id) in p.id.iter().enumerate() {
             self.old_slot_of_id[id as usize] = slot as u32;
         }
+        self.history_saved = true;
     }
 
-    fn old_spring_of(&self, id_a: u32, id_b: u32) -> Option<Tangent> {
-        let slot = *self.old_slot_of_id.get(id_a as usize)?;
-        if slot == NONE || slot as usize + 1 >= self.old_start.len() {
-            return None;
+    /// The saved spring of the pair of particles `id_a` and `id_b`, seen from `id_a` (zero
+    /// when they were not listed).
+    fn old_spring_of(&self, id_a: u32, id_b: u32) -> Tangent {
+        let slot = |id: u32| {
+            self.old_slot_of_id
+                .get(id as usize)
+                .copied()
+                .filter(|&s| s != NONE && (s as usize) + 1 < self.old_start.len())
+        };
+        let (Some(a), Some(b)) = (slot(id_a), slot(id_b)) else {
+            return tangent_zero();
+        };
+        // The old list holds the pair once, under its lower slot.
+        let (lo, hi) = (a.min(b), a.max(b));
+        let r = self.old_start[lo as usize] as usize..self.old_start[lo as usize + 1] as usize;
+        match r.into_iter().find(|&k| self.old_second[k] == hi) {
+            Some(k) if a == lo => self.old_spring[k],
+            Some(k) => tangent_reversed(self.old_spring[k]),
+            None => tangent_zero(),
         }
-        let r = self.old_start[slot as usize] as usize..self.old_start[slot as usize + 1] as usize;
-        r.into_iter()
-            .find(|&k| self.old_partner[k] == id_b)
-            .map(|k| self.old_spring[k])
     }
 
     /// Rebuilds the list for the particles' current positions, carrying the springs saved by
@@ -323,10 +332,7 @@ impl NeighbourList {
             let out = unsafe { out.range(r.clone()) };
             for (o, k) in out.iter_mut().zip(r) {
                 let (a, b) = (p.id[this.first[k] as usize], p.id[this.second[k] as usize]);
-                *o = this
-                    .old_spring_of(a, b)
-                    .or_else(|| this.old_spring_of(b, a).map(tangent_reversed))
-                    .unwrap_or_else(tangent_zero);
+                *o = this.old_spring_of(a, b);
             }
         });
         self.spring = spring;
@@ -343,6 +349,7 @@ impl NeighbourList {
     }
 
     fn finish_build(&mut self, p: &mut Particles) {
+        self.history_saved = false;
         let m = self.first.len();
         self.force.clear();
         self.force.resize(m, Vector::zeros());
