@@ -248,15 +248,20 @@ impl World {
             .enumerate()
             .filter(|(_, w)| w.vel != Vector::zeros())
             .fold(0, |m, (i, _)| m | 1 << i);
-        for i in 0..p.len() {
-            let mut m = moving;
-            for (k, w) in walls.iter().enumerate() {
-                if w.closest(&p.pos[i]).dist < p.radius[i] + reach {
-                    m |= 1 << k;
+        self.wall_mask.resize(p.len(), 0);
+        let out = SharedMut::new(&mut self.wall_mask);
+        self.team.for_each_chunk(p.len(), |_, r| {
+            // SAFETY: chunk ranges are disjoint.
+            let out = unsafe { out.range(r.clone()) };
+            for (m, i) in out.iter_mut().zip(r) {
+                *m = moving;
+                for (k, w) in walls.iter().enumerate() {
+                    if w.closest(&p.pos[i]).dist < p.radius[i] + reach {
+                        *m |= 1 << k;
+                    }
                 }
             }
-            self.wall_mask.push(m);
-        }
+        });
         // A particle that can touch no wall until the next rebuild has no wall spring and no
         // wall force; the step then skips it without touching either.
         let p = &mut self.particles;
@@ -376,15 +381,19 @@ impl World {
         }
         let p = &self.particles;
         self.pair_eta.clear();
-        for k in 0..self.nl.len() {
-            let (i, j) = (self.nl.first[k] as usize, self.nl.second[k] as usize);
-            let (mi, mj) = (p.mass[i], p.mass[j]);
-            let m_eff = mi * mj / (mi + mj);
-            self.pair_eta.push(
-                self.integrator
-                    .effective_eta(self.pp.eta(m_eff), m_eff, self.dt),
-            );
-        }
+        self.pair_eta.resize(self.nl.len(), 0.0);
+        let out = SharedMut::new(&mut self.pair_eta);
+        let (first, second) = (&self.nl.first, &self.nl.second);
+        let (integ, pp, dt) = (self.integrator, self.pp, self.dt);
+        self.team.for_each_chunk(first.len(), |_, r| {
+            // SAFETY: chunk ranges are disjoint.
+            let out = unsafe { out.range(r.clone()) };
+            for (e, k) in out.iter_mut().zip(r) {
+                let (mi, mj) = (p.mass[first[k] as usize], p.mass[second[k] as usize]);
+                let m_eff = mi * mj / (mi + mj);
+                *e = integ.effective_eta(pp.eta(m_eff), m_eff, dt);
+            }
+        });
         // The kernels' precondition, once per list: every slot is a live particle.
         let n = self.particles.len();
         assert!(
