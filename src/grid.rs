@@ -54,10 +54,6 @@ pub struct NeighbourList {
     spare: Particles,
 }
 
-/// Every this many builds (counting from the first), the build first sorts the particles into
-/// cell order (see [`NeighbourList::build_on`]).
-pub const SORT_EVERY: u64 = 16;
-
 impl NeighbourList {
     /// An empty list with the given skin (m).
     pub fn new(skin: Real) -> Self {
@@ -135,12 +131,13 @@ impl NeighbourList {
 
     /// [`NeighbourList::build`], with the pair search and the history shared out on `team`.
     ///
-    /// Spatial sort: at the first build and every [`SORT_EVERY`] builds after it, the particles
-    /// are first reordered into cell order (rows of cells, and by the old order within a cell;
-    /// [`Particles::permute`]), so that neighbours sit in nearby slots and the step's loops
-    /// read nearby memory however much the particles have mixed or been added. The springs
-    /// follow through the history, which is keyed by particle id. The rule depends only on the
-    /// build count, so runs stay bitwise the same on any thread count and when resumed.
+    /// Spatial sort: every build first reorders the particles into cell order (rows of cells,
+    /// and by the old order within a cell; [`Particles::permute`]), so that neighbours sit in
+    /// nearby slots, the step's loops read nearby memory however much the particles have mixed
+    /// or been added, and the pair search reads contiguous runs of slots. The springs follow
+    /// through the history, which is keyed by particle id. The order depends only on the
+    /// positions and the previous order, so runs stay bitwise the same on any thread count and
+    /// when resumed.
     pub fn build_on(&mut self, p: &mut Particles, team: &Team) {
         let n = p.len();
         self.builds += 1;
@@ -207,8 +204,14 @@ impl NeighbourList {
             self.cell_items[self.scratch[c] as usize] = i as u32;
             self.scratch[c] += 1;
         }
-        if (self.builds - 1).is_multiple_of(SORT_EVERY) {
-            // Cell order: slot k takes the particle listed k-th by the counting sort.
+        // Cell order: slot k takes the particle listed k-th by the counting sort (skipped when
+        // the particles are in cell order already, as they mostly are after the first build).
+        if self
+            .cell_items
+            .iter()
+            .enumerate()
+            .any(|(k, &i)| k != i as usize)
+        {
             p.permute(&self.cell_items, &mut self.spare);
             for c in 0..ncell {
                 let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
@@ -219,25 +222,32 @@ impl NeighbourList {
             }
         }
         self.index_ids(p);
-        // Pairs, first particle by first particle; neighbour cells in a fixed order. Thread t
-        // of the team lists the first particles t n / T .. (t + 1) n / T into its own buffer,
-        // and the buffers are joined in thread order: the same list on any number of threads.
-        // The 3^dim neighbour cells as offsets, and each dimension's stride (no division in
-        // the search loop).
-        let nb = 3usize.pow(dim as u32);
-        let mut stencil = [[0isize; 3]; 27];
-        for (o, st) in stencil.iter_mut().enumerate().take(nb) {
-            let mut oo = o;
-            for s in st.iter_mut().take(dim) {
-                *s = (oo % 3) as isize - 1;
-                oo /= 3;
-            }
-        }
+        // Pairs. Cells are numbered x fastest; a row is the run of cells that share their other
+        // coordinates. In cell order the cells cx - 1 ..= cx + 1 of a row hold one contiguous
+        // run of slots, and a pair's second particle (the higher slot) lies in the first
+        // particle's own row after it, or in a neighbouring row of higher number: the rows at
+        // offsets -1..=1 in the other coordinates whose row number is higher (1 such row in
+        // 2-D, 4 in 3-D). So the search reads a few contiguous runs and tests no pair twice.
         let mut strides = [0usize; 3];
         let mut stride = 1;
         for d in 0..dim {
             strides[d] = stride;
             stride *= dims[d];
+        }
+        let mut fwd = [[0isize; 3]; 4];
+        let mut nfwd = 0;
+        for o in 0..3usize.pow(dim as u32 - 1) {
+            let mut off = [0isize; 3];
+            let mut oo = o;
+            for x in off.iter_mut().take(dim).skip(1) {
+                *x = (oo % 3) as isize - 1;
+                oo /= 3;
+            }
+            let linear: isize = (1..dim).map(|d| off[d] * strides[d] as isize).sum();
+            if linear > 0 {
+                fwd[nfwd] = off;
+                nfwd += 1;
+            }
         }
         let cell_coord = |x: &Vector| -> [usize; 3] {
             let mut c = [0usize; 3];
@@ -246,11 +256,15 @@ impl NeighbourList {
             }
             c
         };
+        // Thread t of the team lists the first particles t n / T .. (t + 1) n / T into its own
+        // buffer, and the buffers are joined in thread order: the same list on any number of
+        // threads.
         let threads = team.size();
         self.bufs.resize_with(threads, PairBuf::default);
         let bufs = SharedMut::new(&mut self.bufs);
-        let (cell_start, cell_items) = (&self.cell_start, &self.cell_items);
+        let cell_start = &self.cell_start;
         let skin = self.skin;
+        let (pos, radius) = (&p.pos[..n], &p.radius[..n]);
         team.for_each_index(threads, |t| {
             // SAFETY: buffer t belongs to index t alone.
             let buf = unsafe { &mut bufs.range(t..t + 1)[0] };
@@ -262,40 +276,40 @@ impl NeighbourList {
                 std::mem::take(&mut buf.start),
                 std::mem::take(&mut buf.second),
             );
-            let mut cells = [(0usize, 0usize); 27];
             for i in t * n / threads..(t + 1) * n / threads {
                 start.push(second.len() as u32);
-                let xi = p.pos[i];
-                let ri = p.radius[i];
+                let (xi, ri) = (pos[i], radius[i]);
                 let coord = cell_coord(&xi);
-                let (mut nc, mut total) = (0, 0);
-                for off in &stencil[..nb] {
-                    let mut idx = 0;
+                let (x0, x1) = (coord[0].saturating_sub(1), (coord[0] + 1).min(dims[0] - 1));
+                let row: usize = (1..dim).map(|d| coord[d] * strides[d]).sum();
+                let mut runs = [(0usize, 0usize); 5];
+                runs[0] = (i + 1, cell_start[row + x1 + 1] as usize);
+                let mut nr = 1;
+                for off in &fwd[..nfwd] {
+                    let mut r = 0usize;
                     let mut ok = true;
-                    for d in 0..dim {
+                    for d in 1..dim {
                         let c = coord[d] as isize + off[d];
                         ok &= c >= 0 && c < dims[d] as isize;
-                        idx += c as usize * strides[d];
+                        r += (c.max(0) as usize) * strides[d];
                     }
                     if ok {
-                        let r = (cell_start[idx] as usize, cell_start[idx + 1] as usize);
-                        cells[nc] = r;
-                        nc += 1;
-                        total += r.1 - r.0;
+                        runs[nr] = (cell_start[r + x0] as usize, cell_start[r + x1 + 1] as usize);
+                        nr += 1;
                     }
                 }
+                let total: usize = runs[..nr].iter().map(|&(a, b)| b.saturating_sub(a)).sum();
                 // Branch-free: every candidate is written, and kept by advancing the length only
-                // when j > i and it is within the cut-off (both tests are unpredictable).
+                // when it is within the cut-off (an unpredictable test).
                 second.reserve(total);
                 let mut len = second.len();
                 let out = second.as_mut_ptr();
-                for &(a, b) in &cells[..nc] {
-                    for &j in &cell_items[a..b] {
-                        let ju = j as usize;
-                        let cut = ri + p.radius[ju] + skin;
-                        let keep = (ju > i) & ((p.pos[ju] - xi).norm_squared() < cut * cut);
+                for &(a, b) in &runs[..nr] {
+                    for j in a..b.max(a) {
+                        let cut = ri + radius[j] + skin;
+                        let keep = (pos[j] - xi).norm_squared() < cut * cut;
                         // SAFETY: capacity for every candidate was reserved above.
-                        unsafe { out.add(len).write(j) };
+                        unsafe { out.add(len).write(j as u32) };
                         len += keep as usize;
                     }
                 }

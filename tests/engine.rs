@@ -143,8 +143,8 @@ fn spatial_sort_keeps_every_particle_and_spring() {
     };
     let springs_before = springs(&w);
     assert!(springs_before.len() > 100);
-    // Mix the slots up (as many insertions would), with the history saved first, then make
-    // the next build a sorting one.
+    // Mix the slots up (as many insertions would), with the history saved first; the next
+    // build sorts them back into cell order.
     w.nl.save_history(&w.particles);
     let shuffle: Vec<u32> = (0..n as u64)
         .map(|k| ((k * 7919) % n as u64) as u32)
@@ -157,7 +157,6 @@ fn spatial_sort_keeps_every_particle_and_spring() {
             .sum::<f64>()
             / w.nl.len() as f64
     };
-    w.nl.builds = (w.nl.builds / siloflow::grid::SORT_EVERY + 1) * siloflow::grid::SORT_EVERY;
     w.nl.build(&mut w.particles);
     // Every particle kept its state, and every contact its spring.
     for (k, &id) in ids.iter().enumerate() {
