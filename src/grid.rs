@@ -187,10 +187,17 @@ impl NeighbourList {
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
         self.cell_of.clear();
-        for x in &p.pos {
-            let c = cell_index(x);
-            self.cell_of.push(c as u32);
-            self.cell_start[c + 1] += 1;
+        self.cell_of.resize(n, 0);
+        let out = SharedMut::new(&mut self.cell_of);
+        team.for_each_chunk(n, |_, r| {
+            // SAFETY: chunk ranges are disjoint.
+            let out = unsafe { out.range(r.clone()) };
+            for (c, x) in out.iter_mut().zip(&p.pos[r]) {
+                *c = cell_index(x) as u32;
+            }
+        });
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
         }
         for c in 0..ncell {
             self.cell_start[c + 1] += self.cell_start[c];
@@ -318,23 +325,45 @@ impl NeighbourList {
             }
             (buf.start, buf.second) = (start, second);
         });
+        // Join the buffers in thread order, each thread placing its own at its offset.
+        let mut base = [0usize; 65];
+        assert!(threads <= 64, "at most 64 threads");
         for t in 0..threads {
-            let (lo, buf) = (t * n / threads, &self.bufs[t]);
-            let base = self.first.len() as u32;
+            base[t + 1] = base[t] + self.bufs[t].second.len();
+        }
+        let m = base[threads];
+        self.start.resize(n + 1, 0);
+        self.first.resize(m, 0);
+        self.second.resize(m, 0);
+        self.start[n] = m as u32;
+        let (start, first, second) = (
+            SharedMut::new(&mut self.start),
+            SharedMut::new(&mut self.first),
+            SharedMut::new(&mut self.second),
+        );
+        let bufs = &self.bufs;
+        team.for_each_index(threads, |t| {
+            let (lo, hi, buf) = (t * n / threads, (t + 1) * n / threads, &bufs[t]);
+            let (b0, b1) = (base[t], base[t + 1]);
+            // SAFETY: thread t writes the first-particle slots lo..hi and the pairs b0..b1 alone.
+            let (start, first, second) = unsafe {
+                (
+                    start.range(lo..hi),
+                    first.range(b0..b1),
+                    second.range(b0..b1),
+                )
+            };
+            second.copy_from_slice(&buf.second);
             for (k, &s0) in buf.start.iter().enumerate() {
-                self.start.push(base + s0);
+                start[k] = (b0 as u32) + s0;
                 let end = buf
                     .start
                     .get(k + 1)
                     .copied()
                     .unwrap_or(buf.second.len() as u32);
-                for _ in s0..end {
-                    self.first.push((lo + k) as u32);
-                }
+                first[s0 as usize..end as usize].fill((lo + k) as u32);
             }
-            self.second.extend_from_slice(&buf.second);
-        }
-        self.start.push(self.first.len() as u32);
+        });
         // Contact history by id (the pair may have been stored either way round), in parallel.
         let m = self.first.len();
         self.spring.resize(m, TANGENT_ZERO);

@@ -254,9 +254,15 @@ impl World {
             // SAFETY: chunk ranges are disjoint.
             let out = unsafe { out.range(r.clone()) };
             for (m, i) in out.iter_mut().zip(r) {
+                let (x, reach_i) = (p.pos[i], p.radius[i] + reach);
                 *m = moving;
                 for (k, w) in walls.iter().enumerate() {
-                    if w.closest(&p.pos[i]).dist < p.radius[i] + reach {
+                    // Outside the segment's box grown by the reach, it is out of reach (the
+                    // common case: a cheap test before the exact one).
+                    let (lo, hi) = (w.a.inf(&w.b), w.a.sup(&w.b));
+                    let far =
+                        (0..x.len()).any(|d| x[d] < lo[d] - reach_i || x[d] > hi[d] + reach_i);
+                    if !far && w.closest(&x).dist < reach_i {
                         *m |= 1 << k;
                     }
                 }
