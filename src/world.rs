@@ -564,9 +564,14 @@ impl World {
             to.fill(ang_zero());
             for (q, slots) in part_slots.iter().enumerate() {
                 let (a, b) = (slots.start.max(i0), slots.end.min(r.end));
-                for i in a..b {
-                    fo[i - i0] += acc_force[q * n + i];
-                    to[i - i0] += acc_torque[q * n + i];
+                if a < b {
+                    let band = q * n + a..q * n + b;
+                    for (d, s) in fo[a - i0..b - i0].iter_mut().zip(&acc_force[band.clone()]) {
+                        *d += *s;
+                    }
+                    for (d, s) in to[a - i0..b - i0].iter_mut().zip(&acc_torque[band]) {
+                        *d += *s;
+                    }
                 }
             }
             // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
