@@ -219,14 +219,8 @@ impl NeighbourList {
             .enumerate()
             .any(|(k, &i)| k != i as usize)
         {
+            // (Only `cell_start` is read below: in cell order it bounds each cell's slots.)
             p.permute(&self.cell_items, &mut self.spare);
-            for c in 0..ncell {
-                let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-                self.cell_of[a..b].fill(c as u32);
-            }
-            for (k, item) in self.cell_items.iter_mut().enumerate() {
-                *item = k as u32;
-            }
         }
         self.index_ids(p);
         // Pairs. Cells are numbered x fastest; a row is the run of cells that share their other
