@@ -39,6 +39,8 @@ pub struct NeighbourList {
     pub builds: u64,
     // --- grid scratch, kept between builds so a rebuild does not allocate once warm ---
     bufs: Vec<PairBuf>,
+    /// Where each thread's buffer starts in the joined list.
+    join_base: Vec<usize>,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
@@ -320,11 +322,13 @@ impl NeighbourList {
             (buf.start, buf.second) = (start, second);
         });
         // Join the buffers in thread order, each thread placing its own at its offset.
-        let mut base = [0usize; 65];
-        assert!(threads <= 64, "at most 64 threads");
+        self.join_base.clear();
+        self.join_base.push(0);
         for t in 0..threads {
-            base[t + 1] = base[t] + self.bufs[t].second.len();
+            let end = self.join_base[t] + self.bufs[t].second.len();
+            self.join_base.push(end);
         }
+        let base = &self.join_base;
         let m = base[threads];
         self.start.resize(n + 1, 0);
         self.first.resize(m, 0);
