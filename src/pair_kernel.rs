@@ -256,6 +256,45 @@ mod lanes {
         ))
     }
 
+    /// A block of eight pairs whose forces are computed but not yet summed.
+    struct Pending {
+        /// First pair of the block.
+        k: usize,
+        /// Which of its pairs touch (bit per lane).
+        touch: u8,
+        /// Force on the first particle, x (N).
+        fx: [f64; 8],
+        /// Force on the first particle, y (N).
+        fy: [f64; 8],
+        /// Torque on the first particle (N m).
+        ti: [f64; 8],
+        /// Torque on the second particle (N m).
+        tj: [f64; 8],
+    }
+
+    /// Adds a pending block's touching pairs to the sums, in list order.
+    ///
+    /// # Safety
+    /// See [`PairKernel`].
+    #[inline(always)]
+    unsafe fn add_block(
+        run: &mut Run,
+        p: &Pending,
+        first: &[u32],
+        second: &[u32],
+        acc_f: &mut [Vector],
+        acc_t: &mut [AngVector],
+        s0: usize,
+    ) {
+        for l in 0..8 {
+            if p.touch & (1 << l) != 0 {
+                let (i, j) = (first[p.k + l] as usize, second[p.k + l] as usize);
+                let f = Vector::new(p.fx[l], p.fy[l]);
+                run.add(acc_f, acc_t, s0, i, j, f, p.ti[l], p.tj[l]);
+            }
+        }
+    }
+
     /// Eight pairs at a time, the same arithmetic as [`super::contact`] lane by lane; the tail
     /// and the sums go through the scalar code.
     ///
@@ -296,7 +335,14 @@ mod lanes {
             let one = _mm512_set1_pd(1.0);
             let lo = _mm512_setr_epi64(0, 8, 1, 9, 2, 10, 3, 11);
             let hi = _mm512_setr_epi64(4, 12, 5, 13, 6, 14, 7, 15);
-            let (mut fx_a, mut fy_a, mut ti_a, mut tj_a) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+            let mut pending = Pending {
+                k: 0,
+                touch: 0,
+                fx: [0.0; 8],
+                fy: [0.0; 8],
+                ti: [0.0; 8],
+                tj: [0.0; 8],
+            };
             for b in 0..blocks {
                 let k = b * 8;
                 let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
@@ -396,18 +442,17 @@ mod lanes {
                     _mm512_storeu_pd(fp, _mm512_permutex2var_pd(fx, lo, fy));
                     _mm512_storeu_pd(fp.add(8), _mm512_permutex2var_pd(fx, hi, fy));
                 }
-                _mm512_storeu_pd(fx_a.as_mut_ptr(), fx);
-                _mm512_storeu_pd(fy_a.as_mut_ptr(), fy);
-                _mm512_storeu_pd(ti_a.as_mut_ptr(), _mm512_mul_pd(tq, ri));
-                _mm512_storeu_pd(tj_a.as_mut_ptr(), _mm512_mul_pd(tq, rj));
-                for l in 0..8 {
-                    if touch & (1 << l) != 0 {
-                        let (i, j) = (first[k + l] as usize, second[k + l] as usize);
-                        let f = Vector::new(fx_a[l], fy_a[l]);
-                        run.add(acc_f, acc_t, s0, i, j, f, ti_a[l], tj_a[l]);
-                    }
-                }
+                // The previous touching block's sums, added now that this block's arithmetic
+                // is issued: its long chain of dependent operations then overlaps the scalar
+                // sums (software pipelining). The sums keep their order: block by block.
+                add_block(&mut run, &pending, first, second, acc_f, acc_t, s0);
+                _mm512_storeu_pd(pending.fx.as_mut_ptr(), fx);
+                _mm512_storeu_pd(pending.fy.as_mut_ptr(), fy);
+                _mm512_storeu_pd(pending.ti.as_mut_ptr(), _mm512_mul_pd(tq, ri));
+                _mm512_storeu_pd(pending.tj.as_mut_ptr(), _mm512_mul_pd(tq, rj));
+                (pending.k, pending.touch) = (k, touch);
             }
+            add_block(&mut run, &pending, first, second, acc_f, acc_t, s0);
             for k in blocks * 8..len {
                 one_pair(
                     inp, first, second, eta, k, spring, &mut force, &mut run, acc_f, acc_t, s0,
