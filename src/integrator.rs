@@ -254,8 +254,6 @@ fn kick_drift_body(
         &x_ref[..m],
     );
     let x = r.x;
-    let mut moved = 0u8;
-    let mut lowest = Real::INFINITY;
     for k in 0..m {
         let acc = f[k] * im[k] + g;
         let alpha = t[k] * ii[k];
@@ -268,12 +266,37 @@ fn kick_drift_body(
             alpha,
             dt,
         );
-        moved |= ((x[k] - xr[k]).norm_squared() > limit2) as u8;
-        lowest = lowest.min(x[k].y);
+    }
+    drift_report(x, xr, limit2)
+}
+
+/// Whether some `x` lies farther than `sqrt(limit2)` from its `x_ref`, and the lowest `x.y`.
+/// Kept out of the update loop, whose running minimum (a reduction in order) would stop it
+/// from vectorising: here eight lanes keep their own minimum and flag, exact in any order.
+#[inline(always)]
+fn drift_report(x: &[Vector], x_ref: &[Vector], limit2: Real) -> DriftReport {
+    const L: usize = 8;
+    let (mut low, mut moved) = ([Real::INFINITY; L], [false; L]);
+    let (xc, x_tail) = x.as_chunks::<L>();
+    let (rc, r_tail) = x_ref[..x.len()].as_chunks::<L>();
+    let lane = |low: &mut Real, moved: &mut bool, x: &Vector, r: &Vector| {
+        *moved |= (x - r).norm_squared() > limit2;
+        // A select, not `min`: NaN positions are caught by the blow-up checks.
+        *low = if x.y < *low { x.y } else { *low };
+    };
+    for (xs, rs) in xc.iter().zip(rc) {
+        for l in 0..L {
+            lane(&mut low[l], &mut moved[l], &xs[l], &rs[l]);
+        }
+    }
+    for (l, (xk, rk)) in x_tail.iter().zip(r_tail).enumerate() {
+        lane(&mut low[l], &mut moved[l], xk, rk);
     }
     DriftReport {
-        moved: moved != 0,
-        lowest,
+        moved: moved.iter().any(|&m| m),
+        lowest: low
+            .iter()
+            .fold(Real::INFINITY, |a, &b| if b < a { b } else { a }),
     }
 }
 
@@ -372,5 +395,83 @@ impl Integrator {
         *s.pv = v0;
         *s.prot = r0;
         *s.pomega = w0;
+    }
+}
+
+#[cfg(all(test, not(feature = "dim3")))]
+mod tests {
+    use super::*;
+
+    /// The slice pass gives, particle by particle, the single-particle update bit for bit, and
+    /// its report (moved flag, lowest height) equals a direct scan, for runs of every length
+    /// around the eight-lane blocks of the report (tails included).
+    #[test]
+    fn kick_drift_run_matches_the_particle_update_and_reports_exactly() {
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as Real / (1u64 << 53) as Real - 0.5
+        };
+        let (g, dt) = (Vector::new(0.0, 9.81), 5.2711e-6);
+        for m in 0..40 {
+            let vecs = |r: &mut dyn FnMut() -> Real| -> Vec<Vector> {
+                (0..m).map(|_| Vector::from_fn(|_, _| r())).collect()
+            };
+            let (x0, v0, f, x_ref) = (
+                vecs(&mut rnd),
+                vecs(&mut rnd),
+                vecs(&mut rnd),
+                vecs(&mut rnd),
+            );
+            let angs =
+                |r: &mut dyn FnMut() -> Real| -> Vec<AngVector> { (0..m).map(|_| r()).collect() };
+            let (rot0, om0, t) = (angs(&mut rnd), angs(&mut rnd), angs(&mut rnd));
+            let im: Vec<Real> = (0..m).map(|_| 1.0 + rnd()).collect();
+            let ii: Vec<Real> = (0..m).map(|_| 1.0 + rnd()).collect();
+            for limit2 in [0.0, 0.3, 10.0] {
+                let (mut x, mut v, mut rot, mut om) =
+                    (x0.clone(), v0.clone(), rot0.clone(), om0.clone());
+                let rep = verlet_kick_drift_run(
+                    VerletRun {
+                        x: &mut x,
+                        v: &mut v,
+                        rot: &mut rot,
+                        omega: &mut om,
+                        force: &f,
+                        torque: &t,
+                        inv_mass: &im,
+                        inv_inertia: &ii,
+                    },
+                    &x_ref,
+                    g,
+                    dt,
+                    limit2,
+                );
+                let mut moved = false;
+                let mut lowest = Real::INFINITY;
+                for k in 0..m {
+                    let (mut a, mut b, mut c, mut d) = (x0[k], v0[k], rot0[k], om0[k]);
+                    verlet_kick_drift(
+                        &mut a,
+                        &mut b,
+                        &mut c,
+                        &mut d,
+                        f[k] * im[k] + g,
+                        t[k] * ii[k],
+                        dt,
+                    );
+                    assert_eq!(
+                        (a, b, c, d),
+                        (x[k], v[k], rot[k], om[k]),
+                        "m {m}, particle {k}"
+                    );
+                    moved |= (a - x_ref[k]).norm_squared() > limit2;
+                    lowest = lowest.min(a.y);
+                }
+                assert_eq!(rep, DriftReport { moved, lowest }, "m {m}, limit2 {limit2}");
+            }
+        }
     }
 }
