@@ -241,8 +241,8 @@ pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)>
     while sc.world.time < scn.duration {
         sc.step();
         if sc.world.steps.is_multiple_of(frame_every) {
-            let ov = sc.world.max_overlap_ratio();
-            if guard.check(&sc, &scn, ov).is_some() {
+            let scan = sc.world.overlap_and_elastic_energy();
+            if guard.check(&sc, &scn, scan).is_some() {
                 return None;
             }
         }
@@ -484,6 +484,14 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
             n,
             "particles",
             &mut || w.particle_loop(false),
+        );
+        time(
+            "guard scan (overlap + elastic energy)",
+            pairs,
+            "pairs",
+            &mut || {
+                std::hint::black_box(w.overlap_and_elastic_energy());
+            },
         );
         let saved = w.particles.clone();
         time("Verlet kick-drift", n, "particles", &mut || w.kick_drift());

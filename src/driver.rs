@@ -472,8 +472,8 @@ pub struct EnergyGuard {
 }
 
 impl EnergyGuard {
-    /// Checks one frame; returns the reason to stop, if any.
-    pub fn check(&mut self, w: &World, log: &RunLog) -> Option<String> {
+    /// Checks one frame whose elastic energy is `el` (J); returns the reason to stop, if any.
+    pub fn check(&mut self, w: &World, log: &RunLog, el: Real) -> Option<String> {
         if w.walls.list.iter().any(|wl| wl.vel != Vector::zeros()) {
             return None;
         }
@@ -484,7 +484,6 @@ impl EnergyGuard {
             log.discharged,
         );
         let ke = w.particles.kinetic_energy();
-        let el = w.elastic_energy();
         let e = ke + el + w.potential_energy();
         let mut out = None;
         if let (Some((e0, k0)), true) = (self.last, self.last_kinetic_elastic.is_some()) {
@@ -555,10 +554,12 @@ impl Guard {
         }
     }
 
-    /// Checks the scene; `overlap` is its current largest overlap / radius.
-    pub fn check(&mut self, scene: &Scene, scn: &Scenario, overlap: Real) -> Option<String> {
+    /// Checks the scene; `scan` is its current largest overlap / radius and elastic energy (J)
+    /// ([`World::overlap_and_elastic_energy`]).
+    pub fn check(&mut self, scene: &Scene, scn: &Scenario, scan: (Real, Real)) -> Option<String> {
+        let (overlap, elastic) = scan;
         guard(&scene.world, self.max_overlap_ratio, overlap)
-            .or_else(|| self.energy.check(&scene.world, &scene.log))
+            .or_else(|| self.energy.check(&scene.world, &scene.log, elastic))
             .or_else(|| escape_check(scene, scn))
     }
 }
@@ -794,7 +795,11 @@ pub fn run(
             }
         }
         let f = frame(scene);
-        let g = watch.check(scene, scn, f.max_overlap_ratio);
+        let g = watch.check(
+            scene,
+            scn,
+            (f.max_overlap_ratio, scene.world.elastic_energy()),
+        );
         let t = f.t;
         let _ = tx.send(Message::Frame(f));
         if let Some(pr) = scene.pressure.as_mut() {
@@ -828,8 +833,8 @@ pub fn run(
             if scene.world.steps.is_multiple_of(guard_every)
                 && !scene.world.steps.is_multiple_of(frame_every)
             {
-                let ov = scene.world.max_overlap_ratio();
-                if let Some(reason) = watch.check(&scene, scn, ov) {
+                let scan = scene.world.overlap_and_elastic_energy();
+                if let Some(reason) = watch.check(&scene, scn, scan) {
                     stop = Some(Stop::BlowUp(reason));
                     break;
                 }

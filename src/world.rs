@@ -26,6 +26,10 @@ use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
 use std::sync::Arc;
 
+/// Fixed parts of the guard's scans ([`World::max_overlap_ratio`], [`World::elastic_energy`]):
+/// they fix the order of the sums, so the result does not depend on the thread count.
+const SCAN_PARTS: usize = 16;
+
 /// One particle-wall contact force, kept for wall-pressure measurements.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallForce {
@@ -684,27 +688,72 @@ impl World {
 
     /// Largest overlap divided by the smaller radius, over pairs and wall contacts.
     pub fn max_overlap_ratio(&self) -> Real {
+        self.overlap_and_elastic_energy().0
+    }
+
+    /// The largest overlap ratio ([`World::max_overlap_ratio`]) and the elastic energy (J,
+    /// [`World::elastic_energy`]) in one pass over the pairs and the particles near walls, on
+    /// the team: [`SCAN_PARTS`] fixed parts, each with its own maximum and sum, reduced in part
+    /// order (the same result on any number of threads). The run guard calls it every 200 steps.
+    pub fn overlap_and_elastic_energy(&self) -> (Real, Real) {
         let p = &self.particles;
-        let mut worst: Real = 0.0;
-        if self.nl.start.len() == p.len() + 1 {
-            for k in 0..self.nl.len() {
-                let (i, j) = (self.nl.first[k] as usize, self.nl.second[k] as usize);
-                let d = (p.pos[i] - p.pos[j]).norm();
-                let ov = p.radius[i] + p.radius[j] - d;
-                if ov > 0.0 {
-                    worst = worst.max(ov / p.radius[i].min(p.radius[j]));
+        let n = p.len();
+        let m = if self.nl.start.len() == n + 1 {
+            self.nl.len()
+        } else {
+            0
+        };
+        let (pp, pw) = (self.pp, self.pw);
+        let (first, second, spring) = (&self.nl.first, &self.nl.second, &self.nl.spring);
+        let mut parts = [(0.0, 0.0); SCAN_PARTS];
+        let out = SharedMut::new(&mut parts);
+        self.team.for_each_index(SCAN_PARTS, |q| {
+            let (mut worst, mut e): (Real, Real) = (0.0, 0.0);
+            for k in q * m / SCAN_PARTS..(q + 1) * m / SCAN_PARTS {
+                let (i, j) = (first[k] as usize, second[k] as usize);
+                let sum = p.radius[i] + p.radius[j];
+                let d2 = (p.pos[i] - p.pos[j]).norm_squared();
+                // Most listed pairs do not touch: no square root for them.
+                if d2 < sum * sum {
+                    let ov = sum - d2.sqrt();
+                    if ov > 0.0 {
+                        worst = worst.max(ov / p.radius[i].min(p.radius[j]));
+                        e += 0.5 * pp.kn * ov * ov + 0.5 * pp.ks * tangent_norm_squared(spring[k]);
+                    }
                 }
             }
-        }
-        for i in 0..p.len() {
-            for w in self.walls_near(i) {
-                let h = w.closest(&p.pos[i]);
-                if h.dist < p.radius[i] {
-                    worst = worst.max((p.radius[i] - h.dist) / p.radius[i]);
+            // With a current wall mask only its candidates can touch a wall or hold a wall
+            // spring (the others' were cleared when the mask was made).
+            let near: &[u32] = if self.wall_mask.len() == n {
+                let c = &self.wall_candidates;
+                &c[q * c.len() / SCAN_PARTS..(q + 1) * c.len() / SCAN_PARTS]
+            } else {
+                &[]
+            };
+            let all = if self.wall_mask.len() == n {
+                0..0
+            } else {
+                q * n / SCAN_PARTS..(q + 1) * n / SCAN_PARTS
+            };
+            for i in near.iter().map(|&i| i as usize).chain(all) {
+                for w in self.walls_near(i) {
+                    let h = w.closest(&p.pos[i]);
+                    if h.dist < p.radius[i] {
+                        let ov = p.radius[i] - h.dist;
+                        worst = worst.max(ov / p.radius[i]);
+                        e += 0.5 * pw.kn * ov * ov;
+                    }
+                }
+                for s in p.wall_springs[i].iter().filter(|s| s.wall != u32::MAX) {
+                    e += 0.5 * pw.ks * tangent_norm_squared(s.spring);
                 }
             }
-        }
-        worst
+            // SAFETY: part q writes entry q alone.
+            unsafe { out.range(q..q + 1)[0] = (worst, e) };
+        });
+        parts
+            .iter()
+            .fold((0.0, 0.0), |(w, e), &(a, b)| (Real::max(w, a), e + b))
     }
 
     /// Everything needed to continue this world bitwise (see [`crate::state`]).
@@ -764,31 +813,7 @@ impl World {
     /// Energy stored in the contact springs (J): 1/2 k_n delta^2 + 1/2 k_s |spring|^2 over pair
     /// and wall contacts (the springs of eq. 6, 8, 13, 14).
     pub fn elastic_energy(&self) -> Real {
-        let p = &self.particles;
-        let mut e = 0.0;
-        if self.nl.start.len() == p.len() + 1 {
-            for k in 0..self.nl.len() {
-                let (i, j) = (self.nl.first[k] as usize, self.nl.second[k] as usize);
-                let ov = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).norm();
-                if ov > 0.0 {
-                    e += 0.5 * self.pp.kn * ov * ov
-                        + 0.5 * self.pp.ks * tangent_norm_squared(self.nl.spring[k]);
-                }
-            }
-        }
-        for i in 0..p.len() {
-            for w in self.walls_near(i) {
-                let h = w.closest(&p.pos[i]);
-                if h.dist < p.radius[i] {
-                    let ov = p.radius[i] - h.dist;
-                    e += 0.5 * self.pw.kn * ov * ov;
-                }
-            }
-            for s in p.wall_springs[i].iter().filter(|s| s.wall != u32::MAX) {
-                e += 0.5 * self.pw.ks * tangent_norm_squared(s.spring);
-            }
-        }
-        e
+        self.overlap_and_elastic_energy().1
     }
 
     /// Gravitational potential energy (J), zero at the origin.
