@@ -222,7 +222,7 @@ impl NeighbourList {
             .any(|(k, &i)| k != i as usize)
         {
             // (Only `cell_start` is read below: in cell order it bounds each cell's slots.)
-            p.permute(&self.cell_items, &mut self.spare);
+            p.permute_on(&self.cell_items, &mut self.spare, team);
         }
         self.index_ids(p);
         // Pairs. Cells are numbered x fastest; a row is the run of cells that share their other

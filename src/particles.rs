@@ -6,6 +6,7 @@
 //! `vel`, `rot`, `omega`; the contact loops write `force` and `torque`.
 
 use crate::math::{ang_zero, AngVector, Real, Tangent, Vector, PI, TANGENT_ZERO};
+use crate::parallel::{SharedMut, Team};
 
 /// Most walls one particle can touch at once (a corner touches two).
 pub const MAX_WALL_CONTACTS: usize = 4;
@@ -227,32 +228,79 @@ impl Particles {
     /// permutation of the slots). Every per-particle field moves, the wall springs with it;
     /// `spare` lends its buffers (kept between calls, so a warm reorder allocates nothing).
     pub fn permute(&mut self, order: &[u32], spare: &mut Particles) {
-        assert_eq!(order.len(), self.len(), "a permutation of every slot");
-        fn take<T: Copy>(v: &mut Vec<T>, spare: &mut Vec<T>, order: &[u32]) {
-            spare.clear();
-            spare.extend(order.iter().map(|&i| v[i as usize]));
-            std::mem::swap(v, spare);
+        self.permute_on(order, spare, &Team::new(1));
+    }
+
+    /// [`Particles::permute`] on a team: one parallel loop moves every field, chunk by chunk
+    /// (the neighbour-list build's spatial sort; 180 us serial per build of the reference scene).
+    pub fn permute_on(&mut self, order: &[u32], spare: &mut Particles, team: &Team) {
+        let n = self.len();
+        assert_eq!(order.len(), n, "a permutation of every slot");
+        assert!(
+            order.iter().all(|&i| (i as usize) < n),
+            "slots below the count"
+        );
+        if n == 0 {
+            return;
         }
-        take(&mut self.id, &mut spare.id, order);
-        take(&mut self.class, &mut spare.class, order);
-        take(&mut self.stratum, &mut spare.stratum, order);
-        take(&mut self.radius, &mut spare.radius, order);
-        take(&mut self.mass, &mut spare.mass, order);
-        take(&mut self.inv_mass, &mut spare.inv_mass, order);
-        take(&mut self.inv_inertia, &mut spare.inv_inertia, order);
-        take(&mut self.pos, &mut spare.pos, order);
-        take(&mut self.vel, &mut spare.vel, order);
-        take(&mut self.rot, &mut spare.rot, order);
-        take(&mut self.omega, &mut spare.omega, order);
-        take(&mut self.force, &mut spare.force, order);
-        take(&mut self.torque, &mut spare.torque, order);
-        take(&mut self.prev_pos, &mut spare.prev_pos, order);
-        take(&mut self.prev_vel, &mut spare.prev_vel, order);
-        take(&mut self.prev_rot, &mut spare.prev_rot, order);
-        take(&mut self.prev_omega, &mut spare.prev_omega, order);
-        take(&mut self.pos_at_build, &mut spare.pos_at_build, order);
-        take(&mut self.remove, &mut spare.remove, order);
-        take(&mut self.wall_springs, &mut spare.wall_springs, order);
+        // The spare buffers hold the previous order's fields (same length) after the first
+        // call: they are resized only when the count changed.
+        fn fit<T: Copy>(spare: &mut Vec<T>, v: &[T]) {
+            if spare.len() != v.len() {
+                spare.clear();
+                spare.resize(v.len(), v[0]);
+            }
+        }
+        macro_rules! fields {
+            ($m:ident) => {
+                $m!(
+                    id,
+                    class,
+                    stratum,
+                    radius,
+                    mass,
+                    inv_mass,
+                    inv_inertia,
+                    pos,
+                    vel,
+                    rot,
+                    omega,
+                    force,
+                    torque,
+                    prev_pos,
+                    prev_vel,
+                    prev_rot,
+                    prev_omega,
+                    pos_at_build,
+                    remove,
+                    wall_springs
+                )
+            };
+        }
+        macro_rules! fit_all {
+            ($($f:ident),*) => { $(fit(&mut spare.$f, &self.$f);)* };
+        }
+        fields!(fit_all);
+        macro_rules! moved {
+            ($($f:ident),*) => {{
+                let this = &*self;
+                $(let $f = SharedMut::new(&mut spare.$f);)*
+                team.for_each_chunk(n, |_, r| {
+                    $(
+                        // SAFETY: chunk ranges are disjoint; every buffer has n entries.
+                        let dst = unsafe { $f.range(r.clone()) };
+                        for (d, &i) in dst.iter_mut().zip(&order[r.clone()]) {
+                            *d = this.$f[i as usize];
+                        }
+                    )*
+                });
+            }};
+        }
+        fields!(moved);
+        macro_rules! swap_all {
+            ($($f:ident),*) => { $(std::mem::swap(&mut self.$f, &mut spare.$f);)* };
+        }
+        fields!(swap_all);
     }
 
     /// Translational plus rotational kinetic energy (J).

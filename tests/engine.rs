@@ -210,3 +210,97 @@ fn settled_pile_is_static_and_supported() {
     let pe_scale = weight * 0.006;
     assert!(ke < 1e-3 * pe_scale, "kinetic energy {ke} J is not at rest");
 }
+
+#[test]
+fn guard_scan_matches_a_brute_force_sum_on_any_thread_count() {
+    // The guard's overlap and elastic energy, taken on the team over fixed parts, against a
+    // direct O(N^2) sum over every pair of particles and every wall (springs from the list).
+    let mut w = settled_world(15000, 1);
+    w.rebuild();
+    let p = &w.particles;
+    let (pp, pw) = (w.pp, w.pw);
+    let (mut worst, mut e) = (0.0f64, 0.0f64);
+    let mut touching = 0;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let ov = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).norm();
+            if ov > 0.0 {
+                touching += 1;
+                let k = (0..w.nl.len())
+                    .find(|&k| {
+                        let (a, b) = (w.nl.first[k] as usize, w.nl.second[k] as usize);
+                        (a, b) == (i, j) || (a, b) == (j, i)
+                    })
+                    .expect("a touching pair is listed");
+                worst = worst.max(ov / p.radius[i].min(p.radius[j]));
+                e += 0.5 * pp.kn * ov * ov + 0.5 * pp.ks * w.nl.spring[k].powi(2);
+            }
+        }
+        for wall in w.walls.list.iter().filter(|wl| wl.active) {
+            let h = wall.closest(&p.pos[i]);
+            if h.dist < p.radius[i] {
+                let ov = p.radius[i] - h.dist;
+                worst = worst.max(ov / p.radius[i]);
+                e += 0.5 * pw.kn * ov * ov;
+            }
+        }
+        for s in p.wall_springs[i].iter().filter(|s| s.wall != u32::MAX) {
+            e += 0.5 * pw.ks * s.spring.powi(2);
+        }
+    }
+    assert!(touching > 300 && worst > 0.0, "{touching} contacts");
+    let (ov1, e1) = w.overlap_and_elastic_energy();
+    assert_eq!(ov1, worst);
+    assert!(
+        (e1 - e).abs() <= 1e-12 * e,
+        "scan {e1} J, brute force {e} J"
+    );
+    assert_eq!((w.max_overlap_ratio(), w.elastic_energy()), (ov1, e1));
+    w.set_threads(2);
+    assert_eq!(w.overlap_and_elastic_energy(), (ov1, e1), "2 threads");
+}
+
+#[test]
+fn permute_on_a_team_moves_every_field_like_a_plain_gather() {
+    let w = settled_world(2000, 1);
+    let n = w.particles.len();
+    let order: Vec<u32> = (0..n as u64)
+        .map(|k| ((k * 389) % n as u64) as u32)
+        .collect();
+    let mut want = w.particles.clone();
+    macro_rules! gather {
+        ($($f:ident),*) => {$(
+            want.$f = order.iter().map(|&i| w.particles.$f[i as usize]).collect();
+        )*};
+    }
+    gather!(
+        id,
+        class,
+        stratum,
+        radius,
+        mass,
+        inv_mass,
+        inv_inertia,
+        pos,
+        vel,
+        rot,
+        omega,
+        force,
+        torque,
+        prev_pos,
+        prev_vel,
+        prev_rot,
+        prev_omega,
+        pos_at_build,
+        remove,
+        wall_springs
+    );
+    let team = siloflow::parallel::Team::new(2);
+    let mut spare = siloflow::particles::Particles::default();
+    for round in 0..2 {
+        // Twice: the second time the spare buffers are the first call's.
+        let mut got = w.particles.clone();
+        got.permute_on(&order, &mut spare, &team);
+        assert_eq!(format!("{got:?}"), format!("{want:?}"), "round {round}");
+    }
+}
