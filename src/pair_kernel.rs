@@ -11,7 +11,9 @@
 //! Sums: pairs come grouped by their first particle (CSR order). The first particle's force
 //! and torque are summed in registers over its run of pairs and added once; the second
 //! particle's are added as the pairs come. Each part of the list (see [`PAIR_PARTS`]) has its
-//! own sums, so the result does not depend on which thread ran which part.
+//! own sums, so the result does not depend on which thread ran which part. A particle's sums
+//! are one [`PairSum`] record, (f_x, f_y, t, 0) in 2-D: the lane kernel adds a pair to a sum
+//! with one 32-byte vector addition (the same additions, component by component).
 
 use crate::contact::{contact_force, ContactLaw};
 use crate::math::TANGENT_ZERO;
@@ -33,6 +35,33 @@ pub(crate) struct PairInput<'a> {
     pub radius: &'a [Real],
 }
 
+/// One particle's sums of pair forces and torques, in one record: in 2-D (f_x, f_y, t, 0),
+/// one 32-byte vector, so the lane kernel adds a pair to a sum with one vector addition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct PairSum {
+    /// Force (N).
+    pub f: Vector,
+    /// Torque (N m).
+    pub t: AngVector,
+    /// Fills the record to its vector size; always zero.
+    #[cfg(not(feature = "dim3"))]
+    pad: Real,
+    #[cfg(feature = "dim3")]
+    pad: [Real; 2],
+}
+
+impl PairSum {
+    /// No force, no torque.
+    pub fn zero() -> Self {
+        PairSum {
+            f: Vector::zeros(),
+            t: ang_zero(),
+            pad: Default::default(),
+        }
+    }
+}
+
 /// What the pair kernel writes: per pair of its part the spring and the force, and per
 /// particle the part's sums of force and torque.
 pub(crate) struct PairOutput<'a> {
@@ -40,11 +69,9 @@ pub(crate) struct PairOutput<'a> {
     pub spring: &'a mut [Tangent],
     /// Force on the first particle per pair (N), when kept (the force network).
     pub force: Option<&'a mut [Vector]>,
-    /// Sum of pair forces per particle (N), from slot `slot0` on.
-    pub acc_force: &'a mut [Vector],
-    /// Sum of pair torques per particle (N m), from slot `slot0` on.
-    pub acc_torque: &'a mut [AngVector],
-    /// Slot of the first entry of `acc_force` and `acc_torque`.
+    /// Sums of pair forces and torques per particle, from slot `slot0` on.
+    pub acc: &'a mut [PairSum],
+    /// Slot of the first entry of `acc`.
     pub slot0: usize,
 }
 
@@ -64,8 +91,7 @@ pub(crate) type PairKernel = unsafe fn(&PairInput, &[u32], &[u32], &[Real], Pair
 /// The running sums of the current first particle.
 struct Run {
     cur: usize,
-    f: Vector,
-    t: AngVector,
+    s: PairSum,
 }
 
 impl Run {
@@ -73,21 +99,19 @@ impl Run {
     fn new(first: &[u32]) -> Self {
         Run {
             cur: first.first().map_or(0, |&i| i as usize),
-            f: Vector::zeros(),
-            t: ang_zero(),
+            s: PairSum::zero(),
         }
     }
 
     /// Adds one pair's force `f` (on i, minus on j) and torques `ti`, `tj` (N m).
     ///
     /// # Safety
-    /// `i - s0` and `j - s0` must index `acc_f` and `acc_t`.
+    /// `i - s0` and `j - s0` must index `acc`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     unsafe fn add(
         &mut self,
-        acc_f: &mut [Vector],
-        acc_t: &mut [AngVector],
+        acc: &mut [PairSum],
         s0: usize,
         i: usize,
         j: usize,
@@ -96,21 +120,23 @@ impl Run {
         tj: AngVector,
     ) {
         if i != self.cur {
-            self.flush(acc_f, acc_t, s0);
-            (self.cur, self.f, self.t) = (i, Vector::zeros(), ang_zero());
+            self.flush(acc, s0);
+            (self.cur, self.s) = (i, PairSum::zero());
         }
-        self.f += f;
-        self.t += ti;
-        *acc_f.get_unchecked_mut(j - s0) -= f;
-        *acc_t.get_unchecked_mut(j - s0) += tj;
+        self.s.f += f;
+        self.s.t += ti;
+        let a = acc.get_unchecked_mut(j - s0);
+        a.f -= f;
+        a.t += tj;
     }
 
     /// # Safety
-    /// `cur - s0` must index `acc_f` and `acc_t`.
+    /// `cur - s0` must index `acc`.
     #[inline(always)]
-    unsafe fn flush(&self, acc_f: &mut [Vector], acc_t: &mut [AngVector], s0: usize) {
-        *acc_f.get_unchecked_mut(self.cur - s0) += self.f;
-        *acc_t.get_unchecked_mut(self.cur - s0) += self.t;
+    unsafe fn flush(&self, acc: &mut [PairSum], s0: usize) {
+        let a = acc.get_unchecked_mut(self.cur - s0);
+        a.f += self.s.f;
+        a.t += self.s.t;
     }
 }
 
@@ -135,6 +161,7 @@ fn check_lengths(first: &[u32], second: &[u32], eta: &[Real], out: &PairOutput) 
     let len = first.len();
     assert!(second.len() == len && eta.len() == len && out.spring.len() == len);
     assert!(out.force.as_ref().is_none_or(|f| f.len() == len));
+    assert!(first.is_empty() || out.slot0 <= first[0] as usize);
     len
 }
 
@@ -185,8 +212,7 @@ unsafe fn one_pair(
     spring: &mut [Tangent],
     force: &mut Option<&mut [Vector]>,
     run: &mut Run,
-    acc_f: &mut [Vector],
-    acc_t: &mut [AngVector],
+    acc: &mut [PairSum],
     s0: usize,
 ) {
     let (i, j) = (first[k] as usize, second[k] as usize);
@@ -202,7 +228,7 @@ unsafe fn one_pair(
                 force[k] = f;
             }
             let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
-            run.add(acc_f, acc_t, s0, i, j, f, tq * ri, tq * rj);
+            run.add(acc, s0, i, j, f, tq * ri, tq * rj);
         }
     }
 }
@@ -214,20 +240,20 @@ unsafe fn one_pair(
 #[inline(always)]
 unsafe fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: PairOutput) {
     let len = check_lengths(first, second, eta, &out);
-    let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
+    let (acc, s0) = (out.acc, out.slot0);
     let (spring, mut force) = (out.spring, out.force);
     let mut run = Run::new(first);
     for k in 0..len {
         // SAFETY: slots checked by the caller.
         unsafe {
             one_pair(
-                inp, first, second, eta, k, spring, &mut force, &mut run, acc_f, acc_t, s0,
+                inp, first, second, eta, k, spring, &mut force, &mut run, acc, s0,
             )
         };
     }
     if len > 0 {
         // SAFETY: cur is a checked slot.
-        unsafe { run.flush(acc_f, acc_t, s0) };
+        unsafe { run.flush(acc, s0) };
     }
 }
 
@@ -256,46 +282,73 @@ mod lanes {
         ))
     }
 
-    /// A block of eight pairs whose forces are computed but not yet summed.
+    /// A block of eight pairs whose forces are computed but not yet summed: per lane what it
+    /// adds to its first particle's sum, (f_x, f_y, t_i, 0), and to its second's,
+    /// (-f_x, -f_y, t_j, 0) (N, N m), as [`PairSum`] records, lane `l` in record [`SLOT`]`[l]`.
+    #[repr(C, align(64))]
     struct Pending {
+        to_first: [[f64; 4]; 8],
+        to_second: [[f64; 4]; 8],
         /// First pair of the block.
         k: usize,
         /// Which of its pairs touch (bit per lane).
         touch: u8,
-        /// Force on the first particle, x (N).
-        fx: [f64; 8],
-        /// Force on the first particle, y (N).
-        fy: [f64; 8],
-        /// Torque on the first particle (N m).
-        ti: [f64; 8],
-        /// Torque on the second particle (N m).
-        tj: [f64; 8],
     }
 
-    /// Adds a pending block's pairs to the sums, in list order. Lanes that do not touch carry
-    /// exact zeros (masked), so they are added too rather than tested: which pairs of a block
-    /// touch is data-dependent, and a per-lane branch mispredicted (103-108 -> 99-101 us on the
-    /// reference scene, 1 thread; the results are the same, tested).
+    /// Record of lane `l` in a [`Pending`] block (the order the transposes leave them in).
+    const SLOT: [usize; 8] = [0, 2, 1, 3, 4, 6, 5, 7];
+
+    /// The eight records (x_l, y_l, z_l, 0) of three lane vectors, stored to `out` in the order
+    /// [`SLOT`].
+    #[inline(always)]
+    unsafe fn records(x: __m512d, y: __m512d, z: __m512d, out: *mut f64) {
+        let zero = _mm512_setzero_pd();
+        // 128-bit lane m of xy0 / xy1: (x, y) of element 2m / 2m + 1; of z0 / z1: (z, 0).
+        let xy0 = _mm512_unpacklo_pd(x, y);
+        let xy1 = _mm512_unpackhi_pd(x, y);
+        let z0 = _mm512_unpacklo_pd(z, zero);
+        let z1 = _mm512_unpackhi_pd(z, zero);
+        let lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
+        let hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
+        _mm512_store_pd(out, _mm512_permutex2var_pd(xy0, lo, z0));
+        _mm512_store_pd(out.add(8), _mm512_permutex2var_pd(xy1, lo, z1));
+        _mm512_store_pd(out.add(16), _mm512_permutex2var_pd(xy0, hi, z0));
+        _mm512_store_pd(out.add(24), _mm512_permutex2var_pd(xy1, hi, z1));
+    }
+
+    /// Adds a pending block's pairs to the sums, in list order, one 32-byte vector addition per
+    /// particle and pair (the same additions, component by component, as [`Run::add`]). Lanes
+    /// that do not touch carry exact zeros (masked), so they are added too rather than tested:
+    /// which pairs of a block touch is data-dependent, and a per-lane branch mispredicted.
     ///
     /// # Safety
-    /// See [`PairKernel`].
+    /// See [`PairKernel`]; `cur - s0` and every slot of the block minus `s0` index `acc`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     unsafe fn add_block(
-        run: &mut Run,
+        cur: &mut usize,
+        run: &mut __m256d,
         p: &Pending,
         first: &[u32],
         second: &[u32],
-        acc_f: &mut [Vector],
-        acc_t: &mut [AngVector],
+        acc: *mut PairSum,
         s0: usize,
     ) {
         if p.touch == 0 {
             return;
         }
-        for l in 0..8 {
-            let (i, j) = (first[p.k + l] as usize, second[p.k + l] as usize);
-            let f = Vector::new(p.fx[l], p.fy[l]);
-            run.add(acc_f, acc_t, s0, i, j, f, p.ti[l], p.tj[l]);
+        for (l, &slot) in SLOT.iter().enumerate() {
+            let i = *first.get_unchecked(p.k + l) as usize;
+            let j = *second.get_unchecked(p.k + l) as usize;
+            if i != *cur {
+                let a = acc.add(*cur - s0) as *mut f64;
+                _mm256_store_pd(a, _mm256_add_pd(_mm256_load_pd(a), *run));
+                (*cur, *run) = (i, _mm256_setzero_pd());
+            }
+            *run = _mm256_add_pd(*run, _mm256_load_pd(p.to_first[slot].as_ptr()));
+            let b = acc.add(j - s0) as *mut f64;
+            let add = _mm256_load_pd(p.to_second[slot].as_ptr());
+            _mm256_store_pd(b, _mm256_add_pd(_mm256_load_pd(b), add));
         }
     }
 
@@ -313,9 +366,8 @@ mod lanes {
         out: PairOutput,
     ) {
         let len = check_lengths(first, second, eta, &out);
-        let (acc_f, acc_t, s0) = (out.acc_force, out.acc_torque, out.slot0);
+        let (acc, s0) = (out.acc, out.slot0);
         let (spring, mut force) = (out.spring, out.force);
-        let mut run = Run::new(first);
         let law = inp.law;
         let friction = law.has_friction();
         let pos = inp.pos.as_ptr() as *const f64;
@@ -340,13 +392,14 @@ mod lanes {
             let lo = _mm512_setr_epi64(0, 8, 1, 9, 2, 10, 3, 11);
             let hi = _mm512_setr_epi64(4, 12, 5, 13, 6, 14, 7, 15);
             let mut pending = Pending {
+                to_first: [[0.0; 4]; 8],
+                to_second: [[0.0; 4]; 8],
                 k: 0,
                 touch: 0,
-                fx: [0.0; 8],
-                fy: [0.0; 8],
-                ti: [0.0; 8],
-                tj: [0.0; 8],
             };
+            let mut run = Run::new(first);
+            let mut run_v = _mm256_setzero_pd();
+            let sign = _mm512_set1_pd(-0.0);
             for b in 0..blocks {
                 let k = b * 8;
                 let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
@@ -449,21 +502,27 @@ mod lanes {
                 // The previous touching block's sums, added now that this block's arithmetic
                 // is issued: its long chain of dependent operations then overlaps the scalar
                 // sums (software pipelining). The sums keep their order: block by block.
-                add_block(&mut run, &pending, first, second, acc_f, acc_t, s0);
-                _mm512_storeu_pd(pending.fx.as_mut_ptr(), fx);
-                _mm512_storeu_pd(pending.fy.as_mut_ptr(), fy);
-                _mm512_storeu_pd(pending.ti.as_mut_ptr(), _mm512_mul_pd(tq, ri));
-                _mm512_storeu_pd(pending.tj.as_mut_ptr(), _mm512_mul_pd(tq, rj));
+                let ap = acc.as_mut_ptr();
+                add_block(&mut run.cur, &mut run_v, &pending, first, second, ap, s0);
+                let (ti, tj) = (_mm512_mul_pd(tq, ri), _mm512_mul_pd(tq, rj));
+                records(fx, fy, ti, pending.to_first.as_mut_ptr() as *mut f64);
+                // -f as f with the sign flipped: acc + (-f) is acc - f exactly.
+                let (nfx, nfy) = (_mm512_xor_pd(fx, sign), _mm512_xor_pd(fy, sign));
+                records(nfx, nfy, tj, pending.to_second.as_mut_ptr() as *mut f64);
                 (pending.k, pending.touch) = (k, touch);
             }
-            add_block(&mut run, &pending, first, second, acc_f, acc_t, s0);
+            let ap = acc.as_mut_ptr();
+            add_block(&mut run.cur, &mut run_v, &pending, first, second, ap, s0);
+            let mut rs = [0.0; 4];
+            _mm256_storeu_pd(rs.as_mut_ptr(), run_v);
+            (run.s.f, run.s.t) = (Vector::new(rs[0], rs[1]), rs[2]);
             for k in blocks * 8..len {
                 one_pair(
-                    inp, first, second, eta, k, spring, &mut force, &mut run, acc_f, acc_t, s0,
+                    inp, first, second, eta, k, spring, &mut force, &mut run, acc, s0,
                 );
             }
             if len > 0 {
-                run.flush(acc_f, acc_t, s0);
+                run.flush(acc, s0);
             }
         }
     }
@@ -537,7 +596,7 @@ mod tests {
         (p, nl)
     }
 
-    type Out = (Vec<Tangent>, Vec<Vector>, Vec<Vector>, Vec<AngVector>);
+    type Out = (Vec<Tangent>, Vec<Vector>, Vec<PairSum>);
 
     fn run(kernel: PairKernel, p: &Particles, nl: &NeighbourList, law: ContactLaw) -> Out {
         let m = nl.len();
@@ -550,7 +609,7 @@ mod tests {
         let mut spring: Vec<Tangent> = (0..m).map(|k| (k as Real * 0.37).sin() * 1e-4).collect();
         let mut force = vec![Vector::zeros(); m];
         let n = p.len();
-        let (mut acc_f, mut acc_t) = (vec![Vector::zeros(); n], vec![ang_zero(); n]);
+        let mut acc = vec![PairSum::zero(); n];
         let inp = PairInput {
             law,
             dt: 5e-6,
@@ -576,15 +635,14 @@ mod tests {
                         PairOutput {
                             spring: s,
                             force: Some(f),
-                            acc_force: &mut acc_f,
-                            acc_torque: &mut acc_t,
+                            acc: &mut acc,
                             slot0: 0,
                         },
                     )
                 };
             }
         }
-        (spring, force, acc_f, acc_t)
+        (spring, force, acc)
     }
 
     #[test]

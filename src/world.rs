@@ -20,7 +20,7 @@ use crate::math::{
     ang_cross, ang_zero, tangent_norm_squared, tangent_torque, tangent_zero, AngVector, Real,
     Vector,
 };
-use crate::pair_kernel::{self, PairInput, PairOutput, PAIR_PARTS};
+use crate::pair_kernel::{self, PairInput, PairOutput, PairSum, PAIR_PARTS};
 use crate::parallel::{chunk_count, SharedMut, Team};
 use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
@@ -128,8 +128,7 @@ pub struct World {
     pairs_prepared_for: Option<(ContactLaw, Real, Integrator, u64)>,
     /// Per pair part and particle slot, the summed pair forces (N) and torques (N m) of the
     /// last evaluation: part `q` covers slots `q n .. (q + 1) n` (see [`PAIR_PARTS`]).
-    acc_force: Vec<Vector>,
-    acc_torque: Vec<AngVector>,
+    acc: Vec<PairSum>,
     /// Per pair part, the particle slots its pairs touch (only these sums are kept).
     part_slots: Vec<std::ops::Range<usize>>,
     /// Lowest particle centre height y (m) after the last position update, so that removal
@@ -176,8 +175,7 @@ impl World {
             pairs_prepared_for: None,
             lowest_y: Real::NEG_INFINITY,
             chunk_low: Vec::new(),
-            acc_force: Vec::new(),
-            acc_torque: Vec::new(),
+            acc: Vec::new(),
             part_slots: Vec::new(),
             forces_valid: false,
             two_step_started: false,
@@ -436,8 +434,7 @@ impl World {
         self.prepare_pairs();
         let m = self.nl.len();
         let n = self.particles.len();
-        self.acc_force.resize(PAIR_PARTS * n, Vector::zeros());
-        self.acc_torque.resize(PAIR_PARTS * n, ang_zero());
+        self.acc.resize(PAIR_PARTS * n, PairSum::zero());
         let p = &self.particles;
         let kernel = pair_kernel::for_this_cpu();
         let input = PairInput {
@@ -453,8 +450,7 @@ impl World {
         let record = self.record_pair_forces;
         let spring = SharedMut::new(&mut self.nl.spring);
         let force = SharedMut::new(&mut self.nl.force);
-        let acc_f = SharedMut::new(&mut self.acc_force);
-        let acc_t = SharedMut::new(&mut self.acc_torque);
+        let acc_s = SharedMut::new(&mut self.acc);
         self.team.for_each_index(PAIR_PARTS, |q| {
             let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
             let slots = part_slots[q].clone();
@@ -464,13 +460,11 @@ impl World {
                 PairOutput {
                     spring: spring.range(r.clone()),
                     force: record.then(|| force.range(r.clone())),
-                    acc_force: acc_f.range(acc.clone()),
-                    acc_torque: acc_t.range(acc),
+                    acc: acc_s.range(acc),
                     slot0: slots.start,
                 }
             };
-            out.acc_force.fill(Vector::zeros());
-            out.acc_torque.fill(ang_zero());
+            out.acc.fill(PairSum::zero());
             // SAFETY: the slots were checked when the list was built (`prepare_pairs`) and
             // lie in this part's band (`part_slots`); the kernel matches this CPU.
             unsafe {
@@ -503,17 +497,15 @@ impl World {
             self.wall_forces
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
         }
-        if self.acc_force.len() != PAIR_PARTS * n {
+        if self.acc.len() != PAIR_PARTS * n {
             // No pair evaluation for these particles yet (particles added): no pair force.
-            self.acc_force.clear();
-            self.acc_force.resize(PAIR_PARTS * n, Vector::zeros());
-            self.acc_torque.clear();
-            self.acc_torque.resize(PAIR_PARTS * n, ang_zero());
+            self.acc.clear();
+            self.acc.resize(PAIR_PARTS * n, PairSum::zero());
         }
         if self.part_slots.len() != PAIR_PARTS || self.part_slots.iter().any(|r| r.end > n) {
             self.part_slots = vec![0..0; PAIR_PARTS];
         }
-        let (acc_force, acc_torque) = (&self.acc_force, &self.acc_torque);
+        let acc = &self.acc;
         let part_slots = &self.part_slots;
         let walls = &self.walls.list;
         let wall_mask = &self.wall_mask;
@@ -569,12 +561,11 @@ impl World {
             for (q, slots) in part_slots.iter().enumerate() {
                 let (a, b) = (slots.start.max(i0), slots.end.min(r.end));
                 if a < b {
-                    let band = q * n + a..q * n + b;
-                    for (d, s) in fo[a - i0..b - i0].iter_mut().zip(&acc_force[band.clone()]) {
-                        *d += *s;
-                    }
-                    for (d, s) in to[a - i0..b - i0].iter_mut().zip(&acc_torque[band]) {
-                        *d += *s;
+                    let band = &acc[q * n + a..q * n + b];
+                    let (fo, to) = (&mut fo[a - i0..b - i0], &mut to[a - i0..b - i0]);
+                    for ((f, t), s) in fo.iter_mut().zip(to.iter_mut()).zip(band) {
+                        *f += s.f;
+                        *t += s.t;
                     }
                 }
             }
