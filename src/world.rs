@@ -508,7 +508,7 @@ impl World {
         let acc = &self.acc;
         let part_slots = &self.part_slots;
         let walls = &self.walls.list;
-        let wall_mask = &self.wall_mask;
+        let (wall_mask, wall_candidates) = (&self.wall_mask, &self.wall_candidates);
         let p = &mut self.particles;
         let (radius, mass, im, ii, xb) = (
             &p.radius,
@@ -569,8 +569,12 @@ impl World {
                     }
                 }
             }
-            // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
-            for (k, i) in r.clone().enumerate() {
+            // Pass 2, eq. 11-17: wall contacts, only for particles near a wall (the mask's
+            // candidates, in slot order: this chunk's are a sub-slice).
+            let cand = &wall_candidates[wall_candidates.partition_point(|&i| (i as usize) < r.start)
+                ..wall_candidates.partition_point(|&i| (i as usize) < r.end)];
+            for &i in cand {
+                let (i, k) = (i as usize, i as usize - i0);
                 let mask = wall_mask[i];
                 if mask != 0 {
                     let (fw, tw) = wall_contacts(
