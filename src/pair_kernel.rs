@@ -399,7 +399,6 @@ mod lanes {
             };
             let mut run = Run::new(first);
             let mut run_v = _mm256_setzero_pd();
-            let sign = _mm512_set1_pd(-0.0);
             for b in 0..blocks {
                 let k = b * 8;
                 let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
@@ -506,8 +505,8 @@ mod lanes {
                 add_block(&mut run.cur, &mut run_v, &pending, first, second, ap, s0);
                 let (ti, tj) = (_mm512_mul_pd(tq, ri), _mm512_mul_pd(tq, rj));
                 records(fx, fy, ti, pending.to_first.as_mut_ptr() as *mut f64);
-                // -f as f with the sign flipped: acc + (-f) is acc - f exactly.
-                let (nfx, nfy) = (_mm512_xor_pd(fx, sign), _mm512_xor_pd(fy, sign));
+                // -f as f with the sign bit flipped: acc + (-f) is acc - f exactly.
+                let (nfx, nfy) = (neg(fx), neg(fy));
                 records(nfx, nfy, tj, pending.to_second.as_mut_ptr() as *mut f64);
                 (pending.k, pending.touch) = (k, touch);
             }
