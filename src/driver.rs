@@ -380,7 +380,8 @@ fn frame(sc: &Scene) -> Frame {
             );
             if sc.force_network {
                 contacts.push([a, b]);
-                contact_force.push(nl.force[k].dot(&d.normalize()) as f32);
+                let f = nl.force.get(k).map_or(0.0, |f| f.dot(&d.normalize()));
+                contact_force.push(f as f32);
             }
             if let Some(th) = sc.overlap_mark_ratio {
                 if ov / p.radius[i].min(p.radius[j]) > th {

@@ -33,7 +33,8 @@ pub struct NeighbourList {
     pub second: Vec<u32>,
     /// Tangential spring of each pair (m), the accumulated delta_s of eq. 10.
     pub spring: Vec<Tangent>,
-    /// Force on the first particle from the last evaluation (N).
+    /// Force on the first particle from the last evaluation (N), when the world keeps them
+    /// (`World::record_pair_forces`, the force network); empty after a build until then.
     pub force: Vec<Vector>,
     /// Number of builds so far.
     pub builds: u64,
@@ -391,9 +392,7 @@ impl NeighbourList {
 
     fn finish_build(&mut self, p: &mut Particles) {
         self.history_saved = false;
-        let m = self.first.len();
         self.force.clear();
-        self.force.resize(m, Vector::zeros());
         p.pos_at_build.copy_from_slice(&p.pos);
     }
 

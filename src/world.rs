@@ -388,39 +388,40 @@ impl World {
             return;
         }
         let p = &self.particles;
+        let (n, m) = (p.len(), self.nl.len());
         self.pair_eta.clear();
-        self.pair_eta.resize(self.nl.len(), 0.0);
+        self.pair_eta.resize(m, 0.0);
         let out = SharedMut::new(&mut self.pair_eta);
         let (first, second) = (&self.nl.first, &self.nl.second);
         let (integ, pp, dt) = (self.integrator, self.pp, self.dt);
-        self.team.for_each_chunk(first.len(), |_, r| {
-            // SAFETY: chunk ranges are disjoint.
-            let out = unsafe { out.range(r.clone()) };
-            for (e, k) in out.iter_mut().zip(r) {
-                let (mi, mj) = (p.mass[first[k] as usize], p.mass[second[k] as usize]);
-                let m_eff = mi * mj / (mi + mj);
-                *e = integ.effective_eta(pp.eta(m_eff), m_eff, dt);
+        // Per part, in one pass on the team: the coefficients, the kernels' precondition (every
+        // slot is a live particle) and the band of slots the part touches.
+        let mut parts = [(true, 0usize, 0usize); PAIR_PARTS];
+        let found = SharedMut::new(&mut parts);
+        self.team.for_each_index(PAIR_PARTS, |q| {
+            let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
+            // SAFETY: parts cover disjoint pair ranges; entry q belongs to part q alone.
+            let (out, found) = unsafe { (out.range(r.clone()), &mut found.range(q..q + 1)[0]) };
+            let (f, s) = (&first[r.clone()], &second[r]);
+            let ok = crate::pair_kernel::check_slots(f, s, n, 0, n);
+            if ok {
+                for ((e, &i), &j) in out.iter_mut().zip(f).zip(s) {
+                    let (mi, mj) = (p.mass[i as usize], p.mass[j as usize]);
+                    let m_eff = mi * mj / (mi + mj);
+                    *e = integ.effective_eta(pp.eta(m_eff), m_eff, dt);
+                }
             }
+            let lo = f.iter().copied().min().unwrap_or(0) as usize;
+            let hi = s.iter().copied().max().map_or(0, |j| j as usize + 1);
+            *found = (ok, lo, hi.max(lo));
         });
-        // The kernels' precondition, once per list: every slot is a live particle.
-        let n = self.particles.len();
         assert!(
-            crate::pair_kernel::check_slots(&self.nl.first, &self.nl.second, n, 0, n),
+            parts.iter().all(|&(ok, _, _)| ok),
             "the neighbour list does not match the particles (rebuild after changing them)"
         );
-        // The slots each part of the list touches.
-        let m = self.nl.len();
         self.part_slots.clear();
-        for q in 0..PAIR_PARTS {
-            let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
-            let lo = self.nl.first[r.clone()].iter().copied().min().unwrap_or(0) as usize;
-            let hi = self.nl.second[r]
-                .iter()
-                .copied()
-                .max()
-                .map_or(0, |j| j as usize + 1);
-            self.part_slots.push(lo..hi.max(lo));
-        }
+        self.part_slots
+            .extend(parts.iter().map(|&(_, lo, hi)| lo..hi));
         self.pairs_prepared_for = Some(key);
     }
 
@@ -434,6 +435,10 @@ impl World {
         self.prepare_pairs();
         let m = self.nl.len();
         let n = self.particles.len();
+        if self.record_pair_forces && self.nl.force.len() != m {
+            self.nl.force.clear();
+            self.nl.force.resize(m, Vector::zeros());
+        }
         self.acc.resize(PAIR_PARTS * n, PairSum::zero());
         let p = &self.particles;
         let kernel = pair_kernel::for_this_cpu();
