@@ -304,3 +304,29 @@ fn permute_on_a_team_moves_every_field_like_a_plain_gather() {
         assert_eq!(format!("{got:?}"), format!("{want:?}"), "round {round}");
     }
 }
+
+#[test]
+fn kept_pair_forces_cover_the_list_after_a_rebuild() {
+    // The force network's per-pair forces: sized with the list when kept, non-zero exactly for
+    // the touching pairs, and repulsive along the line of centres for most of them.
+    let mut w = settled_world(15000, 2);
+    w.record_pair_forces = true;
+    w.rebuild();
+    w.step();
+    let p = &w.particles;
+    assert_eq!(w.nl.force.len(), w.nl.len());
+    let (mut touching, mut pushing) = (0, 0);
+    for k in 0..w.nl.len() {
+        let (i, j) = (w.nl.first[k] as usize, w.nl.second[k] as usize);
+        let d = p.pos[i] - p.pos[j];
+        let touch = d.norm() < p.radius[i] + p.radius[j];
+        let f = w.nl.force[k];
+        assert_eq!(f != siloflow::math::Vector::zeros(), touch, "pair {k}");
+        touching += touch as usize;
+        pushing += (f.dot(&d) > 0.0) as usize;
+    }
+    assert!(
+        touching > 300 && pushing * 10 > touching * 9,
+        "{pushing} of {touching}"
+    );
+}
