@@ -251,6 +251,13 @@ impl Particles {
                 spare.resize(v.len(), v[0]);
             }
         }
+        // Every per-particle field, once. The pattern below names all of them, so a field
+        // added to `Particles` does not compile here until it is listed.
+        macro_rules! check_all {
+            ($($f:ident),*) => {
+                let Particles { $($f: _,)* next_id: _ } = self;
+            };
+        }
         macro_rules! fields {
             ($m:ident) => {
                 $m!(
@@ -277,6 +284,7 @@ impl Particles {
                 )
             };
         }
+        fields!(check_all);
         macro_rules! fit_all {
             ($($f:ident),*) => { $(fit(&mut spare.$f, &self.$f);)* };
         }
