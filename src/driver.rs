@@ -360,7 +360,7 @@ impl SavedState {
     }
 }
 
-fn frame(sc: &Scene) -> Frame {
+fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
     let w = &sc.world;
     let log = &sc.log;
     let p = &w.particles;
@@ -421,7 +421,7 @@ fn frame(sc: &Scene) -> Frame {
         kinetic_energy: p.kinetic_energy(),
         count: p.len(),
         discharged: log.discharged,
-        max_overlap_ratio: w.max_overlap_ratio(),
+        max_overlap_ratio,
         wall_active: w.walls.list.iter().map(|w| w.active).collect(),
     }
 }
@@ -795,12 +795,10 @@ pub fn run(
                 }
             }
         }
-        let f = frame(scene);
-        let g = watch.check(
-            scene,
-            scn,
-            (f.max_overlap_ratio, scene.world.elastic_energy()),
-        );
+        // One scan gives the frame its largest overlap and the guard its elastic energy.
+        let scan = scene.world.overlap_and_elastic_energy();
+        let f = frame(scene, scan.0);
+        let g = watch.check(scene, scn, scan);
         let t = f.t;
         let _ = tx.send(Message::Frame(f));
         if let Some(pr) = scene.pressure.as_mut() {

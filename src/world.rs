@@ -723,17 +723,15 @@ impl World {
                 }
             }
             // With a current wall mask only its candidates can touch a wall or hold a wall
-            // spring (the others' were cleared when the mask was made).
-            let near: &[u32] = if self.wall_mask.len() == n {
-                let c = &self.wall_candidates;
-                &c[q * c.len() / SCAN_PARTS..(q + 1) * c.len() / SCAN_PARTS]
+            // spring (the others' were cleared when the mask was made); else every particle.
+            let c = &self.wall_candidates;
+            let (near, all) = if self.wall_mask.len() == n {
+                (
+                    &c[q * c.len() / SCAN_PARTS..(q + 1) * c.len() / SCAN_PARTS],
+                    0..0,
+                )
             } else {
-                &[]
-            };
-            let all = if self.wall_mask.len() == n {
-                0..0
-            } else {
-                q * n / SCAN_PARTS..(q + 1) * n / SCAN_PARTS
+                (&c[..0], q * n / SCAN_PARTS..(q + 1) * n / SCAN_PARTS)
             };
             for i in near.iter().map(|&i| i as usize).chain(all) {
                 for w in self.walls_near(i) {
