@@ -47,6 +47,8 @@ struct Shared {
     busy: AtomicBool,
     quit: AtomicBool,
     panicked: AtomicBool,
+    /// Run every job on the caller alone (see [`Team::set_serial`]).
+    serial: AtomicBool,
     /// Per helper: it is parked (or about to park) and must be unparked.
     sleeping: Vec<AtomicBool>,
     threads: Vec<OnceLock<std::thread::Thread>>,
@@ -83,6 +85,7 @@ impl Team {
             busy: AtomicBool::new(false),
             quit: AtomicBool::new(false),
             panicked: AtomicBool::new(false),
+            serial: AtomicBool::new(false),
             sleeping: (0..helpers).map(|_| AtomicBool::new(false)).collect(),
             threads: (0..helpers).map(|_| OnceLock::new()).collect(),
         });
@@ -116,12 +119,19 @@ impl Team {
         self.size
     }
 
+    /// With `on`, every job runs on the caller alone, its parts in turn (the same results: each
+    /// part writes its own elements), and the helpers go idle; for work too small to share.
+    pub fn set_serial(&self, on: bool) {
+        self.shared.serial.store(on, Ordering::Relaxed);
+    }
+
     /// Runs `f(thread)` once on every thread of the team (the caller is thread 0) and returns
     /// when all are done. If the team is already busy (another caller), runs every part on the
     /// caller in turn.
     pub fn run(&self, f: &(dyn Fn(usize) + Sync)) {
         let s = &*self.shared;
         if self.size == 1
+            || s.serial.load(Ordering::Relaxed)
             || s.busy
                 .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
                 .is_err()
@@ -314,6 +324,27 @@ mod tests {
                 assert!(hits.iter().all(|&x| x == 3), "threads {threads}, n {n}");
             }
         }
+    }
+
+    #[test]
+    fn a_serial_team_runs_every_part_on_the_caller() {
+        let team = Team::new(2);
+        team.set_serial(true);
+        let caller = std::thread::current().id();
+        let parts = AtomicUsize::new(0);
+        team.run(&|_| {
+            assert_eq!(std::thread::current().id(), caller);
+            parts.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(parts.load(Ordering::Relaxed), 2);
+        team.set_serial(false);
+        let elsewhere = AtomicUsize::new(0);
+        team.run(&|_| {
+            if std::thread::current().id() != caller {
+                elsewhere.fetch_add(1, Ordering::Relaxed);
+            }
+        });
+        assert_eq!(elsewhere.load(Ordering::Relaxed), 1);
     }
 
     #[test]

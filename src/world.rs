@@ -107,6 +107,10 @@ pub struct World {
     pub steps: u64,
     /// Threads that run the step's loops (see [`World::set_threads`]); one by default.
     pub team: Arc<Team>,
+    /// Below this many particles the step's loops run on the calling thread alone: the team's
+    /// hand-offs cost more than they share (measured: 2 beans ran 4.5x slower on 2 threads than
+    /// on 1, 1,500 beans broke even, 7,500 ran 1.8x faster). Checked at every rebuild.
+    pub parallel_min_particles: usize,
     /// Record every particle-wall force of the step in [`World::wall_forces`].
     pub record_wall_forces: bool,
     /// Keep each pair's force in [`NeighbourList::force`] (for the force network view); off, the
@@ -165,6 +169,7 @@ impl World {
             time: 0.0,
             steps: 0,
             team: Arc::new(Team::new(1)),
+            parallel_min_particles: 2000,
             record_wall_forces: false,
             record_pair_forces: false,
             wall_forces: Vec::new(),
@@ -188,6 +193,8 @@ impl World {
         if self.team.size() != threads.max(1) {
             self.team = Arc::new(Team::new(threads));
         }
+        self.team
+            .set_serial(self.particles.len() < self.parallel_min_particles);
     }
 
     /// Marks the particle in `slot` for removal; it is compacted away before the next step's
@@ -220,6 +227,8 @@ impl World {
     pub fn rebuild(&mut self) -> usize {
         self.nl.save_history(&self.particles);
         let removed = self.particles.compact();
+        self.team
+            .set_serial(self.particles.len() < self.parallel_min_particles);
         self.nl.build_on(&mut self.particles, &self.team);
         let n = self.particles.len();
         if self.record_wall_forces {

@@ -32,6 +32,9 @@ damping = { restitution = 0.5 }
 fn settled_world(steps: usize, threads: usize) -> World {
     let scn = Scenario::from_str(SCENE, "engine").unwrap();
     let mut scene = driver::setup(&scn);
+    // 600 beans: below the size at which the step goes parallel by default; these tests are
+    // about the team's results, so it always shares the loops here.
+    scene.world.parallel_min_particles = 0;
     scene.world.set_threads(threads);
     for _ in 0..steps {
         scene.step();
