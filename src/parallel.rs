@@ -196,6 +196,24 @@ impl Team {
         });
     }
 
+    /// Runs `f(span, range)` once per thread of the team: span `t` is the range of the chunks
+    /// that [`Team::for_each_chunk`] gives thread `t` (the same split, as one range, so a loop
+    /// pays its per-call costs once per thread rather than once per chunk). `f` must write only
+    /// to its own range's elements and to per-span results (index `span` of [`Team::size`]).
+    #[inline]
+    pub fn for_each_span<F>(&self, n: usize, f: F)
+    where
+        F: Fn(usize, Range<usize>) + Sync,
+    {
+        let (c, size) = (chunk_count(n), self.size);
+        let span = |t: usize| (t * c / size * CHUNK).min(n)..((t + 1) * c / size * CHUNK).min(n);
+        if size == 1 {
+            f(0, 0..n);
+            return;
+        }
+        self.run(&|t| f(t, span(t)));
+    }
+
     /// Runs `f(index)` for every index in `0..count`; thread `t` of `T` takes the indices
     /// `t count / T .. (t + 1) count / T`, in order.
     pub fn for_each_index<F>(&self, count: usize, f: F)
@@ -322,6 +340,21 @@ mod tests {
                     });
                 }
                 assert!(hits.iter().all(|&x| x == 3), "threads {threads}, n {n}");
+                // Spans: one per thread, the same split as the chunks, every element once.
+                let mut owner = vec![usize::MAX; n];
+                let o = SharedMut::new(&mut owner);
+                team.for_each_span(n, |t, r| {
+                    assert!(t < threads && r.start.is_multiple_of(CHUNK) || r.is_empty());
+                    for x in unsafe { o.range(r) } {
+                        assert_eq!(*x, usize::MAX);
+                        *x = t;
+                    }
+                });
+                let c = chunk_count(n);
+                for (i, &t) in owner.iter().enumerate() {
+                    let chunk = i / CHUNK;
+                    assert!(t * c / threads <= chunk && chunk < (t + 1) * c / threads);
+                }
             }
         }
     }

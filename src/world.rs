@@ -21,7 +21,7 @@ use crate::math::{
     Vector,
 };
 use crate::pair_kernel::{self, PairInput, PairOutput, PairSum, PAIR_PARTS};
-use crate::parallel::{chunk_count, SharedMut, Team};
+use crate::parallel::{SharedMut, Team};
 use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
 use std::sync::Arc;
@@ -29,6 +29,10 @@ use std::sync::Arc;
 /// Fixed parts of the guard's scans ([`World::max_overlap_ratio`], [`World::elastic_energy`]):
 /// they fix the order of the sums, so the result does not depend on the thread count.
 const SCAN_PARTS: usize = 16;
+
+/// Particles per block of the particle loop's passes (sums, walls, update): a block's
+/// sums (24 bytes each) stay in the first-level cache between its passes.
+const UPDATE_BLOCK: usize = 256;
 
 /// One particle-wall contact force, kept for wall-pressure measurements.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -138,10 +142,12 @@ pub struct World {
     /// Lowest particle centre height y (m) after the last position update, so that removal
     /// below the outlet scans the particles only when one is low enough.
     lowest_y: Real,
-    chunk_low: Vec<Real>,
+    /// Per span of the team's particle loops (one per thread), its lowest height (m).
+    span_low: Vec<Real>,
     forces_valid: bool,
     two_step_started: bool,
-    chunk_flags: Vec<bool>,
+    /// Per span, whether a particle moved more than half the skin.
+    span_flags: Vec<bool>,
 }
 
 impl World {
@@ -179,12 +185,12 @@ impl World {
             pair_eta: Vec::new(),
             pairs_prepared_for: None,
             lowest_y: Real::NEG_INFINITY,
-            chunk_low: Vec::new(),
+            span_low: Vec::new(),
             acc: Vec::new(),
             part_slots: Vec::new(),
             forces_valid: false,
             two_step_started: false,
-            chunk_flags: Vec::new(),
+            span_flags: Vec::new(),
         }
     }
 
@@ -216,8 +222,8 @@ impl World {
         self.lowest_y
     }
 
-    fn gather_lowest(&mut self, n: usize) {
-        self.lowest_y = self.chunk_low[..chunk_count(n)]
+    fn gather_lowest(&mut self) {
+        self.lowest_y = self.span_low[..self.team.size()]
             .iter()
             .fold(Real::INFINITY, |a, &b| a.min(b));
     }
@@ -235,7 +241,7 @@ impl World {
             self.wall_forces
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
         }
-        self.chunk_flags.resize(chunk_count(n).max(1), false);
+        self.span_flags.resize(self.team.size(), false);
         self.update_wall_mask();
         self.needs_rebuild = false;
         removed
@@ -321,7 +327,7 @@ impl World {
     /// Verlet first half over all particles, flagging a rebuild when one moved too far.
     pub fn kick_drift(&mut self) {
         let n = self.particles.len();
-        self.chunk_flags.resize(chunk_count(n).max(1), false);
+        self.span_flags.resize(self.team.size(), false);
         let dt = self.dt;
         let g = self.gravity;
         let half_skin2 = (0.5 * self.nl.skin).powi(2);
@@ -332,9 +338,9 @@ impl World {
             SharedMut::new(&mut p.rot),
             SharedMut::new(&mut p.omega),
         );
-        self.chunk_low.resize(chunk_count(n).max(1), 0.0);
-        let flags = SharedMut::new(&mut self.chunk_flags);
-        let low = SharedMut::new(&mut self.chunk_low);
+        self.span_low.resize(self.team.size(), 0.0);
+        let flags = SharedMut::new(&mut self.span_flags);
+        let low = SharedMut::new(&mut self.span_low);
         let (f, t, im, ii, xb) = (
             &p.force,
             &p.torque,
@@ -342,8 +348,8 @@ impl World {
             &p.inv_inertia,
             &p.pos_at_build,
         );
-        self.team.for_each_chunk(n, |c, r| {
-            // SAFETY: chunk ranges are disjoint; flag c belongs to chunk c alone.
+        self.team.for_each_span(n, |c, r| {
+            // SAFETY: spans are disjoint; flag c belongs to span c alone.
             let (x, v, rot, om) = unsafe {
                 (
                     x.range(r.clone()),
@@ -374,10 +380,10 @@ impl World {
                 low.range(c..c + 1)[0] = lowest;
             }
         });
-        if self.chunk_flags[..chunk_count(n)].iter().any(|&m| m) {
+        if self.span_flags[..self.team.size()].iter().any(|&m| m) {
             self.needs_rebuild = true;
         }
-        self.gather_lowest(n);
+        self.gather_lowest();
     }
 
     /// Pair loop, then the particle loop (gather, walls, gravity, integrator update when
@@ -499,7 +505,7 @@ impl World {
         if self.wall_mask.len() != n {
             self.update_wall_mask();
         }
-        self.chunk_flags.resize(chunk_count(n).max(1), false);
+        self.span_flags.resize(self.team.size(), false);
         let dt = self.dt;
         let g = self.gravity;
         let law = self.pw;
@@ -543,11 +549,11 @@ impl World {
         let to = SharedMut::new(&mut p.torque);
         let ws = SharedMut::new(&mut p.wall_springs);
         let wf = SharedMut::new(&mut self.wall_forces);
-        self.chunk_low.resize(chunk_count(n).max(1), 0.0);
-        let flags = SharedMut::new(&mut self.chunk_flags);
-        let low = SharedMut::new(&mut self.chunk_low);
-        self.team.for_each_chunk(n, |c, r| {
-            // SAFETY: chunk ranges are disjoint; each chunk touches only slots in its range.
+        self.span_low.resize(self.team.size(), 0.0);
+        let flags = SharedMut::new(&mut self.span_flags);
+        let low = SharedMut::new(&mut self.span_low);
+        self.team.for_each_span(n, |c, r| {
+            // SAFETY: spans are disjoint; each span touches only slots in its range.
             let (x, v, rot, om, px, pv, prot, pom, fo, to, ws) = unsafe {
                 (
                     x.range(r.clone()),
@@ -569,98 +575,96 @@ impl World {
                 None
             };
             let i0 = r.start;
-            // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
-            fo.fill(Vector::zeros());
-            to.fill(ang_zero());
-            for (q, slots) in part_slots.iter().enumerate() {
-                let (a, b) = (slots.start.max(i0), slots.end.min(r.end));
-                if a < b {
-                    let band = &acc[q * n + a..q * n + b];
-                    let (fo, to) = (&mut fo[a - i0..b - i0], &mut to[a - i0..b - i0]);
-                    for ((f, t), s) in fo.iter_mut().zip(to.iter_mut()).zip(band) {
-                        *f += s.f;
-                        *t += s.t;
-                    }
-                }
-            }
-            // Pass 2, eq. 11-17: wall contacts, only for particles near a wall (the mask's
-            // candidates, in slot order: this chunk's are a sub-slice).
-            let cand = &wall_candidates[wall_candidates.partition_point(|&i| (i as usize) < r.start)
-                ..wall_candidates.partition_point(|&i| (i as usize) < r.end)];
-            for &i in cand {
-                let (i, k) = (i as usize, i as usize - i0);
-                let mask = wall_mask[i];
-                if mask != 0 {
-                    let (fw, tw) = wall_contacts(
-                        walls,
-                        mask,
-                        &law,
-                        &x[k],
-                        &v[k],
-                        om[k],
-                        radius[i],
-                        mass[i],
-                        &mut ws[k],
-                        dt,
-                        integ,
-                        wf.as_mut().map(|wf| &mut wf[k]),
-                    );
-                    fo[k] += fw;
-                    to[k] += tw;
-                }
-                // (A particle with an empty mask had its wall springs and forces cleared when
-                // the mask was made.)
-            }
-            // Pass 3: gravity and the integrator's update.
             let mut moved = false;
             let mut lowest = Real::INFINITY;
-            if update && integ.is_verlet() {
-                integrator::verlet_kick_run(
-                    VerletRun {
-                        x,
-                        v,
-                        rot,
-                        omega: om,
-                        force: fo,
-                        torque: to,
-                        inv_mass: &im[r.clone()],
-                        inv_inertia: &ii[r.clone()],
-                    },
-                    g,
-                    dt,
-                );
-            } else if update {
-                for k in 0..fo.len() {
-                    let i = i0 + k;
-                    let acc = fo[k] * im[i] + g;
-                    let alpha = to[k] * ii[i];
-                    integ.two_step_update(
-                        TwoStep {
-                            x: &mut x[k],
-                            v: &mut v[k],
-                            rot: &mut rot[k],
-                            omega: &mut om[k],
-                            px: &mut px[k],
-                            pv: &mut pv[k],
-                            prot: &mut prot[k],
-                            pomega: &mut pom[k],
+            // The span's wall candidates (in slot order: a sub-slice).
+            let mut cand = &wall_candidates[wall_candidates
+                .partition_point(|&i| (i as usize) < r.start)
+                ..wall_candidates.partition_point(|&i| (i as usize) < r.end)];
+            // Block by block, so that a block's sums are still in the core's first-level cache
+            // when its walls and update read them.
+            for a in r.clone().step_by(UPDATE_BLOCK) {
+                let e = (a + UPDATE_BLOCK).min(r.end);
+                let (ka, ke) = (a - i0, e - i0);
+                // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
+                sum_bands(acc, n, part_slots, a..e, &mut fo[ka..ke], &mut to[ka..ke]);
+                // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
+                let here = cand.partition_point(|&i| (i as usize) < e);
+                let (block_cand, rest) = cand.split_at(here);
+                cand = rest;
+                for &i in block_cand {
+                    let (i, k) = (i as usize, i as usize - i0);
+                    let mask = wall_mask[i];
+                    if mask != 0 {
+                        let (fw, tw) = wall_contacts(
+                            walls,
+                            mask,
+                            &law,
+                            &x[k],
+                            &v[k],
+                            om[k],
+                            radius[i],
+                            mass[i],
+                            &mut ws[k],
+                            dt,
+                            integ,
+                            wf.as_mut().map(|wf| &mut wf[k]),
+                        );
+                        fo[k] += fw;
+                        to[k] += tw;
+                    }
+                    // (A particle with an empty mask had its wall springs and forces cleared
+                    // when the mask was made.)
+                }
+                // Pass 3: gravity and the integrator's update.
+                if update && integ.is_verlet() {
+                    integrator::verlet_kick_run(
+                        VerletRun {
+                            x: &mut x[ka..ke],
+                            v: &mut v[ka..ke],
+                            rot: &mut rot[ka..ke],
+                            omega: &mut om[ka..ke],
+                            force: &fo[ka..ke],
+                            torque: &to[ka..ke],
+                            inv_mass: &im[a..e],
+                            inv_inertia: &ii[a..e],
                         },
-                        acc,
-                        alpha,
+                        g,
                         dt,
-                        first_two_step,
                     );
-                    moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
-                    lowest = lowest.min(x[k].y);
+                } else if update {
+                    for k in ka..ke {
+                        let i = i0 + k;
+                        let acc = fo[k] * im[i] + g;
+                        let alpha = to[k] * ii[i];
+                        integ.two_step_update(
+                            TwoStep {
+                                x: &mut x[k],
+                                v: &mut v[k],
+                                rot: &mut rot[k],
+                                omega: &mut om[k],
+                                px: &mut px[k],
+                                pv: &mut pv[k],
+                                prot: &mut prot[k],
+                                pomega: &mut pom[k],
+                            },
+                            acc,
+                            alpha,
+                            dt,
+                            first_two_step,
+                        );
+                        moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
+                        lowest = lowest.min(x[k].y);
+                    }
                 }
             }
             unsafe { low.range(c..c + 1)[0] = lowest };
             unsafe { flags.range(c..c + 1)[0] = moved };
         });
         if update && integ.two_step() {
-            self.gather_lowest(n);
+            self.gather_lowest();
             self.two_step_started = true;
-            if self.chunk_flags[..chunk_count(n)].iter().any(|&m| m) {
+            if self.span_flags[..self.team.size()].iter().any(|&m| m) {
                 self.needs_rebuild = true;
             }
         }
@@ -805,7 +809,7 @@ impl World {
         self.lowest_y = Real::NEG_INFINITY;
         self.pairs_prepared_for = None;
         let n = self.particles.len();
-        self.chunk_flags.resize(chunk_count(n).max(1), false);
+        self.span_flags.resize(self.team.size(), false);
         if self.record_wall_forces {
             self.wall_forces
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
@@ -840,6 +844,67 @@ impl World {
                 (p.pos[i] - p.pos[j]).norm() < p.radius[i] + p.radius[j]
             })
             .count()
+    }
+}
+
+/// Eq. 3, the pair forces and torques on each particle of `r`: its sums of the pair parts
+/// whose bands cover it, added in part order to zero (`fo`, `to` start at slot `r.start`).
+/// Slot by slot rather than band by band: each result is written once, with no clearing
+/// pass, and the additions are the same (0 + s_q1 + s_q2 + ...), so the bits are too.
+fn sum_bands(
+    acc: &[PairSum],
+    n: usize,
+    part_slots: &[std::ops::Range<usize>],
+    r: std::ops::Range<usize>,
+    fo: &mut [Vector],
+    to: &mut [AngVector],
+) {
+    let i0 = r.start;
+    let mut k = r.start;
+    while k < r.end {
+        // The parts whose bands cover slot k, and the slot where that set changes.
+        let (mut cover, mut nc, mut next) = ([0usize; PAIR_PARTS], 0, r.end);
+        for (q, b) in part_slots.iter().enumerate() {
+            if b.start <= k && k < b.end {
+                (cover[nc], nc) = (q * n, nc + 1);
+                next = next.min(b.end);
+            } else if b.start > k {
+                next = next.min(b.start);
+            }
+        }
+        let (fo, to) = (&mut fo[k - i0..next - i0], &mut to[k - i0..next - i0]);
+        match cover[..nc] {
+            [] => {
+                fo.fill(Vector::zeros());
+                to.fill(ang_zero());
+            }
+            [a] => {
+                let a = &acc[a + k..a + next];
+                for ((f, t), s) in fo.iter_mut().zip(to.iter_mut()).zip(a) {
+                    *f = Vector::zeros() + s.f;
+                    *t = ang_zero() + s.t;
+                }
+            }
+            [a, b] => {
+                let (a, b) = (&acc[a + k..a + next], &acc[b + k..b + next]);
+                for (((f, t), s), u) in fo.iter_mut().zip(to.iter_mut()).zip(a).zip(b) {
+                    *f = Vector::zeros() + s.f + u.f;
+                    *t = ang_zero() + s.t + u.t;
+                }
+            }
+            _ => {
+                for (m, (f, t)) in fo.iter_mut().zip(to.iter_mut()).enumerate() {
+                    let (mut sf, mut st) = (Vector::zeros(), ang_zero());
+                    for &q in &cover[..nc] {
+                        let s = &acc[q + k + m];
+                        sf += s.f;
+                        st += s.t;
+                    }
+                    (*f, *t) = (sf, st);
+                }
+            }
+        }
+        k = next;
     }
 }
 
@@ -951,4 +1016,58 @@ fn wall_contacts(
         *rec = recs;
     }
     (f, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `sum_bands` gives, bit for bit, what adding the parts' bands one after another into
+    /// zeroed sums gives, for slots covered by no band, one, two and more (with negative
+    /// zeros among the values, where 0 + x and x differ).
+    #[test]
+    fn band_sums_equal_band_by_band_addition() {
+        let n = 300;
+        let mut rng = crate::fill::Rng::new(7);
+        let mut acc = vec![PairSum::zero(); PAIR_PARTS * n];
+        for (k, s) in acc.iter_mut().enumerate() {
+            let mut v = || match k % 7 {
+                0 => -0.0,
+                _ => rng.uniform() - 0.5,
+            };
+            s.f = Vector::new(v(), v());
+            s.t = v();
+        }
+        // Overlapping bands, one empty, gaps between some, one spanning three others.
+        let bands = [
+            0..40,
+            30..90,
+            85..85,
+            100..160,
+            150..220,
+            155..230,
+            120..260,
+            270..290,
+        ];
+        for r in [0..n, 0..64, 64..300, 17..151, 150..151, 290..300] {
+            let (mut fo, mut to) = (vec![Vector::zeros(); r.len()], vec![ang_zero(); r.len()]);
+            sum_bands(&acc, n, &bands, r.clone(), &mut fo, &mut to);
+            for (m, i) in r.clone().enumerate() {
+                let (mut f, mut t) = (Vector::zeros(), ang_zero());
+                for (q, b) in bands.iter().enumerate() {
+                    if b.contains(&i) {
+                        f += acc[q * n + i].f;
+                        t += acc[q * n + i].t;
+                    }
+                }
+                let same = |a: Real, b: Real| a.to_bits() == b.to_bits();
+                assert!(
+                    same(fo[m].x, f.x) && same(fo[m].y, f.y) && same(to[m], t),
+                    "slot {i} of {r:?}"
+                );
+            }
+        }
+        // Slots covered by three bands exist (the general case is exercised).
+        assert!((0..n).any(|i| bands.iter().filter(|b| b.contains(&i)).count() == 3));
+    }
 }
