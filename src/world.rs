@@ -484,7 +484,10 @@ impl World {
                     slot0: slots.start,
                 }
             };
-            out.acc.fill(PairSum::zero());
+            // Zero bytes are the zero record (+0.0 everywhere); this is a plain memset, where
+            // the fill of 32-byte records was a loop of 16-byte stores (4 % of a step).
+            // SAFETY: `out.acc` is this part's own range of initialised records.
+            unsafe { std::ptr::write_bytes(out.acc.as_mut_ptr(), 0, out.acc.len()) };
             // SAFETY: the slots were checked when the list was built (`prepare_pairs`) and
             // lie in this part's band (`part_slots`); the kernel matches this CPU.
             unsafe {
