@@ -8,9 +8,12 @@
 //! values as the generic kernel (tested: `lanes_agree_with_the_generic_kernel`); it is chosen
 //! at run time, and `SILOFLOW_SIMD=off` forces the generic one.
 //!
-//! Sums: pairs come grouped by their first particle (CSR order). The first particle's force
-//! and torque are summed in registers over its run of pairs and added once; the second
-//! particle's are added as the pairs come. Each part of the list (see [`PAIR_PARTS`]) has its
+//! Sums: pairs come grouped by their first particle (CSR order within each part's near and far
+//! pairs, see [`crate::grid`]). The first particle's force and torque are summed in registers
+//! over its run of pairs and added once; a run ends wherever the list's first particle changes,
+//! whether the pair there touches or not ([`Run::visit`]), in both kernels, so that they add
+//! the same sums in the same order for a list in any order (tested). The second particle's are
+//! added as the pairs come. Each part of the list (see [`PAIR_PARTS`]) has its
 //! own sums, so the result does not depend on which thread ran which part. A particle's sums
 //! are one [`PairSum`] record, (f_x, f_y, t, 0) in 2-D: the lane kernel adds a pair to a sum
 //! with one 32-byte vector addition (the same additions, component by component).
@@ -130,6 +133,21 @@ impl Run {
         a.t += tj;
     }
 
+    /// A pair of first particle `i` that adds nothing (it does not touch): the run of the
+    /// current first particle ends here if `i` is another one, as it does for a pair that
+    /// touches. Runs thus end where the list's first particle changes, touching or not, in
+    /// both kernels, which then add the same sums in the same order for a list in any order.
+    ///
+    /// # Safety
+    /// `cur - s0` must index `acc`.
+    #[inline(always)]
+    unsafe fn visit(&mut self, acc: &mut [PairSum], s0: usize, i: usize) {
+        if i != self.cur {
+            self.flush(acc, s0);
+            (self.cur, self.s) = (i, PairSum::zero());
+        }
+    }
+
     /// # Safety
     /// `cur - s0` must index `acc`.
     #[inline(always)]
@@ -222,6 +240,7 @@ unsafe fn one_pair(
             if let Some(force) = force.as_mut() {
                 force[k] = Vector::zeros();
             }
+            run.visit(acc, s0, i);
         }
         Some((f, tq)) => {
             if let Some(force) = force.as_mut() {
@@ -399,6 +418,8 @@ mod lanes {
             };
             let mut run = Run::new(first);
             let mut run_v = _mm256_setzero_pd();
+            // The current run may hold a nonzero sum (see the blocks without a touching pair).
+            let mut run_open = true;
             for b in 0..blocks {
                 let k = b * 8;
                 let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
@@ -447,6 +468,26 @@ mod lanes {
                     spring[k..k + 8].fill(TANGENT_ZERO);
                     if let Some(force) = force.as_mut() {
                         force[k..k + 8].fill(Vector::zeros());
+                    }
+                    // Nothing to add, but the runs end as the generic kernel's do
+                    // ([`Run::visit`]): after the pending block, if a lane has another first
+                    // particle, the current run is added and the block's last one begins (the
+                    // runs in between are zero). Once a run is closed so, the next blocks
+                    // without a touching pair need no test: a zero run added later, or carried
+                    // on, adds the same.
+                    if pending.touch != 0 || run_open {
+                        let ap = acc.as_mut_ptr();
+                        add_block(&mut run.cur, &mut run_v, &pending, first, second, ap, s0);
+                        pending.touch = 0;
+                        let cur = _mm512_set1_epi64(run.cur as i64);
+                        if _mm512_cmpneq_epi64_mask(_mm512_cvtepu32_epi64(ii), cur) != 0 {
+                            let a = ap.add(run.cur - s0) as *mut f64;
+                            _mm256_store_pd(a, _mm256_add_pd(_mm256_load_pd(a), run_v));
+                            (run.cur, run_v) = (first[k + 7] as usize, _mm256_setzero_pd());
+                            run_open = false;
+                        } else {
+                            run_open = true;
+                        }
                     }
                     continue;
                 }
@@ -653,17 +694,70 @@ mod tests {
         let mut reversed = built.clone();
         reversed.first.reverse();
         reversed.second.reverse();
-        for (nl, mu) in [(&built, 0.33), (&built, 0.0), (&reversed, 0.33)] {
+        // The pairs in a scrambled order: a first particle's pairs far apart, touching ones
+        // among others (the runs end and start again as the list's first particle changes).
+        let mut scrambled = built.clone();
+        let m = built.len();
+        for k in 0..m {
+            let c = (k * 7919) % m;
+            (scrambled.first[k], scrambled.second[k]) = (built.first[c], built.second[c]);
+        }
+        // The built list on a pile pressed together by 7 %: pairs stored as far (see
+        // `crate::grid::FAR_GAP_OF_SKIN`) now touch, after the near pairs of their part.
+        let mut pressed = p.clone();
+        for x in pressed.pos.iter_mut() {
+            *x *= 0.93;
+        }
+        let far_touching = (0..m)
+            .filter(|&k| {
+                let (i, j) = (built.first[k] as usize, built.second[k] as usize);
+                let gap0 = (p.pos[i] - p.pos[j]).norm() - p.radius[i] - p.radius[j];
+                let gap = (pressed.pos[i] - pressed.pos[j]).norm() - p.radius[i] - p.radius[j];
+                gap0 >= crate::grid::FAR_GAP_OF_SKIN * built.skin && gap < 0.0
+            })
+            .count();
+        assert!(far_touching > 10, "{far_touching} far pairs touch");
+        // A run interrupted by a block of pairs that do not touch, then resumed: block 0 ends
+        // with a touching pair of particle x, block 1 has none touching (other particles),
+        // block 2 has x's touching pair again; twice (the helper cuts the list in halves).
+        let touches = |k: usize| {
+            let (i, j) = (built.first[k] as usize, built.second[k] as usize);
+            (p.pos[i] - p.pos[j]).norm() < p.radius[i] + p.radius[j]
+        };
+        let o = (0..m - 8)
+            .find(|&o| touches(o + 7))
+            .expect("a touching pair");
+        let x = built.first[o + 7];
+        let idle: Vec<usize> = (0..m)
+            .filter(|&k| !touches(k) && built.first[k] != x)
+            .take(8)
+            .collect();
+        let mut resumed = built.clone();
+        let order: Vec<usize> = (o..o + 8).chain(idle).chain([o + 7; 8]).collect();
+        let twice: Vec<usize> = order.iter().chain(&order).copied().collect();
+        resumed.first = twice.iter().map(|&k| built.first[k]).collect();
+        resumed.second = twice.iter().map(|&k| built.second[k]).collect();
+        resumed.spring = twice.iter().map(|&k| built.spring[k]).collect();
+        for (p, nl, mu) in [
+            (&p, &resumed, 0.33),
+            (&p, &built, 0.33),
+            (&p, &built, 0.0),
+            (&p, &reversed, 0.33),
+            (&p, &scrambled, 0.33),
+            (&pressed, &built, 0.33),
+        ] {
             let law = ContactLaw {
                 kn: 2.8322e4,
                 ks: 2.574e4,
                 mu,
                 damping: Damping::Gamma(8250.0),
             };
-            let plain = run(named("off"), &p, nl, law);
+            let plain = run(named("off"), p, nl, law);
             let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
+            // (The short list of the interrupted run: a few touching pairs, checked below.)
+            let short = nl.len() < 100;
             assert!(
-                touching > 100 && touching < nl.len(),
+                (touching > 100 || short && touching > 2) && touching < nl.len(),
                 "{touching} of {}",
                 nl.len()
             );
@@ -675,12 +769,12 @@ mod tests {
                 })
                 .count();
             assert!(
-                mu == 0.0 || slipping > 10,
+                mu == 0.0 || short || slipping > 10,
                 "only {slipping} contacts near the cap"
             );
             for name in ["avx512-generic", "avx512", "best"] {
                 assert!(
-                    run(named(name), &p, nl, law) == plain,
+                    run(named(name), p, nl, law) == plain,
                     "kernel {name}, mu {mu}"
                 );
             }

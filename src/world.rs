@@ -799,6 +799,18 @@ impl World {
         for (w, a) in self.walls.list.iter_mut().zip(&s.walls_active) {
             w.active = *a;
         }
+        let (l, n) = (&s.nl, s.particles.len());
+        let m = l.first.len();
+        if l.second.len() != m
+            || l.spring.len() != m
+            || l.first.iter().chain(&l.second).any(|&i| i as usize >= n)
+        {
+            return Err(
+                "the saved state's neighbour list does not match its particles (the file is \
+                 damaged or was edited): save the state again"
+                    .into(),
+            );
+        }
         self.particles = s.particles;
         self.nl.import(s.nl, &mut self.particles);
         self.pp = s.pp;
@@ -1024,6 +1036,113 @@ fn wall_contacts(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::Damping;
+    use crate::particles::{MassModel, ParticleInit};
+
+    /// A jammed jittered pile with random velocities and spins, on one thread.
+    fn pile_world() -> World {
+        let mut p = Particles::default();
+        let mut rng = crate::fill::Rng::new(11);
+        for i in 0..40 {
+            for j in 0..40 {
+                let r = if (i + 2 * j) % 3 == 0 { 0.00375 } else { 0.003 };
+                let jitter = Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5) * 1.2e-3;
+                p.push(
+                    &ParticleInit {
+                        radius: r,
+                        pos: Vector::new(i as Real, j as Real) * 0.0066 + jitter,
+                        vel: Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5),
+                        omega: (rng.uniform() - 0.5) * 100.0,
+                        class: 0,
+                    },
+                    1033.0,
+                    MassModel::Sphere,
+                );
+            }
+        }
+        let law = ContactLaw {
+            kn: 2.8322e4,
+            ks: 2.574e4,
+            mu: 0.33,
+            damping: Damping::Gamma(8250.0),
+        };
+        let mut w = World::new(
+            p,
+            Walls::default(),
+            law,
+            law,
+            Vector::new(0.0, -9.81),
+            5.2711e-6,
+            Integrator::VelocityVerlet,
+            0.0018,
+        );
+        w.parallel_min_particles = 0;
+        w
+    }
+
+    /// The list as stored (per part of the pair loop, its near pairs, then its far ones) gives
+    /// bit for bit the forces, torques and springs of the same list in plain CSR order while no
+    /// far pair touches: the far pairs' exact zeros change no sum.
+    #[test]
+    fn near_first_storage_sums_like_the_csr_order() {
+        let mut w = pile_world();
+        w.rebuild();
+        let csr = w.nl.export();
+        let m = csr.first.len();
+        let stored: Vec<usize> = (0..m)
+            .map(|c| {
+                let (a, b) = (csr.first[c] as usize, csr.second[c] as usize);
+                w.nl.pair_index(a, b).expect("every CSR pair is stored")
+            })
+            .collect();
+        // Springs by pair, large enough that some contacts slip.
+        for (c, &k) in stored.iter().enumerate() {
+            w.nl.spring[k] = (c as Real * 0.37).sin() * 1e-4;
+        }
+        // The stored order: within each part near pairs first, far ones after, and some far.
+        let p = &w.particles;
+        let gap = |k: usize| {
+            let (i, j) = (w.nl.first[k] as usize, w.nl.second[k] as usize);
+            (p.pos[i] - p.pos[j]).norm() - p.radius[i] - p.radius[j]
+        };
+        let far_gap = crate::grid::FAR_GAP_OF_SKIN * w.nl.skin;
+        let mut far = 0;
+        for q in 0..PAIR_PARTS {
+            let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
+            let is_far: Vec<bool> = r.clone().map(|k| gap(k) >= far_gap).collect();
+            assert!(is_far.windows(2).all(|f| f[0] <= f[1]), "part {q}");
+            far += is_far.iter().filter(|&&f| f).count();
+        }
+        assert!(far * 10 > m, "{far} far pairs of {m}");
+        // The same list in CSR order, with the same springs.
+        let mut plain = w.clone();
+        plain.nl.first = csr.first.clone();
+        plain.nl.second = csr.second.clone();
+        plain.nl.spring = stored.iter().map(|&k| w.nl.spring[k]).collect();
+        plain.pairs_prepared_for = None;
+        for w in [&mut w, &mut plain] {
+            for _ in 0..3 {
+                w.pair_forces();
+                w.particle_loop(false);
+            }
+        }
+        let bits = |v: &[Vector]| {
+            v.iter()
+                .map(|f| (f.x.to_bits(), f.y.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&w.particles.force), bits(&plain.particles.force));
+        let tbits = |v: &[Real]| v.iter().map(|t| t.to_bits()).collect::<Vec<_>>();
+        assert_eq!(tbits(&w.particles.torque), tbits(&plain.particles.torque));
+        for (c, &k) in stored.iter().enumerate() {
+            assert_eq!(
+                w.nl.spring[k].to_bits(),
+                plain.nl.spring[c].to_bits(),
+                "pair {c}"
+            );
+        }
+        assert!(w.particles.force.iter().any(|f| *f != Vector::zeros()));
+    }
 
     /// `sum_bands` gives, bit for bit, what adding the parts' bands one after another into
     /// zeroed sums gives, for slots covered by no band, one, two and more (with negative

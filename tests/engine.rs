@@ -95,9 +95,10 @@ fn contact_springs_survive_a_rebuild_keyed_by_ids() {
         } else {
             (ib, ia, siloflow::math::tangent_reversed(*s))
         };
-        let k = (w.nl.start[lo] as usize..w.nl.start[lo + 1] as usize)
-            .find(|&k| w.nl.second[k] as usize == hi)
-            .expect("touching pair must still be listed");
+        let k =
+            w.nl.pair_index(lo, hi)
+                .expect("touching pair must still be listed");
+        assert_eq!((w.nl.first[k] as usize, w.nl.second[k] as usize), (lo, hi));
         assert_eq!(w.nl.spring[k], s);
         found += 1;
     }
