@@ -485,6 +485,14 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
             "particles",
             &mut || w.particle_loop(false),
         );
+        let candidates = w.wall_candidates().len();
+        time(
+            "wall contacts",
+            candidates,
+            "particles near walls",
+            &mut || w.wall_contact_pass(),
+        );
+        w.particle_loop(false);
         time(
             "guard scan (overlap + elastic energy)",
             pairs,

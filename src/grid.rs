@@ -68,6 +68,8 @@ pub struct NeighbourList {
     csr_first: Vec<u32>,
     csr_second: Vec<u32>,
     csr_spring: Vec<Tangent>,
+    /// Per pair in CSR order, whether it is far (see [`NeighbourList::store_near_first`]).
+    csr_far: Vec<bool>,
     /// Per pair in CSR order, its index in the stored order.
     stored: Vec<u32>,
     // --- the previous list (its buffers, swapped out, not copied) and its slots by id ---
@@ -181,6 +183,7 @@ impl NeighbourList {
             self.csr_first.clear();
             self.csr_second.clear();
             self.csr_spring.clear();
+            self.csr_far.clear();
             self.stored.clear();
             self.finish_build(p);
             return;
@@ -299,6 +302,11 @@ impl NeighbourList {
         let bufs = SharedMut::new(&mut self.bufs);
         let cell_start = &self.cell_start;
         let skin = self.skin;
+        let far_gap = FAR_GAP_OF_SKIN * skin;
+        assert!(
+            n < 1 << 31,
+            "more particles than the pair list's slot numbers hold"
+        );
         let (pos, radius) = (&p.pos[..n], &p.radius[..n]);
         team.for_each_index(threads, |t| {
             // SAFETY: buffer t belongs to index t alone.
@@ -336,15 +344,19 @@ impl NeighbourList {
                 let total: usize = runs[..nr].iter().map(|&(a, b)| b.saturating_sub(a)).sum();
                 // Branch-free: every candidate is written, and kept by advancing the length only
                 // when it is within the cut-off (an unpredictable test).
+                // The top bit of an entry says whether the pair is far ([`is_far`], the same
+                // test), for [`NeighbourList::store_near_first`].
                 second.reserve(total);
                 let mut len = second.len();
                 let out = second.as_mut_ptr();
                 for &(a, b) in &runs[..nr] {
                     for j in a..b.max(a) {
-                        let cut = ri + radius[j] + skin;
-                        let keep = (pos[j] - xi).norm_squared() < cut * cut;
+                        let (cut, reach) = (ri + radius[j] + skin, ri + radius[j] + far_gap);
+                        let d2 = (pos[j] - xi).norm_squared();
+                        let keep = d2 < cut * cut;
+                        let far = (d2 >= reach * reach) as u32;
                         // SAFETY: capacity for every candidate was reserved above.
-                        unsafe { out.add(len).write(j as u32) };
+                        unsafe { out.add(len).write(j as u32 | far << 31) };
                         len += keep as usize;
                     }
                 }
@@ -365,25 +377,31 @@ impl NeighbourList {
         self.start.resize(n + 1, 0);
         self.first.resize(m, 0);
         self.second.resize(m, 0);
+        self.csr_far.clear();
+        self.csr_far.resize(m, false);
         self.start[n] = m as u32;
-        let (start, first, second) = (
+        let (start, first, second, far) = (
             SharedMut::new(&mut self.start),
             SharedMut::new(&mut self.first),
             SharedMut::new(&mut self.second),
+            SharedMut::new(&mut self.csr_far),
         );
         let bufs = &self.bufs;
         team.for_each_index(threads, |t| {
             let (lo, hi, buf) = (t * n / threads, (t + 1) * n / threads, &bufs[t]);
             let (b0, b1) = (base[t], base[t + 1]);
             // SAFETY: thread t writes the first-particle slots lo..hi and the pairs b0..b1 alone.
-            let (start, first, second) = unsafe {
+            let (start, first, second, far) = unsafe {
                 (
                     start.range(lo..hi),
                     first.range(b0..b1),
                     second.range(b0..b1),
+                    far.range(b0..b1),
                 )
             };
-            second.copy_from_slice(&buf.second);
+            for ((s, f), &e) in second.iter_mut().zip(far.iter_mut()).zip(&buf.second) {
+                (*s, *f) = (e & !(1 << 31), e >> 31 != 0);
+            }
             for (k, &s0) in buf.start.iter().enumerate() {
                 start[k] = (b0 as u32) + s0;
                 let end = buf
@@ -412,20 +430,28 @@ impl NeighbourList {
         std::mem::swap(&mut self.first, &mut self.csr_first);
         std::mem::swap(&mut self.second, &mut self.csr_second);
         std::mem::swap(&mut self.spring, &mut self.csr_spring);
-        self.store_near_first(&p.pos, &p.radius, team);
+        self.store_near_first(None, team);
         self.finish_build(p);
     }
 
     /// Stores the list held in `csr_*` (CSR order) as the kernel reads it: each part of
     /// [`PAIR_PARTS`] (cut as the pair loop cuts it) holds its near pairs, then its far pairs
-    /// (gap at `pos` of at least [`FAR_GAP_OF_SKIN`] skins), each group in CSR order.
-    fn store_near_first(&mut self, pos: &[Vector], radius: &[Real], team: &Team) {
+    /// (`csr_far`: a gap at the build of at least [`FAR_GAP_OF_SKIN`] skins), each group in CSR
+    /// order. With `at`, the flags are first made from these positions and radii (the build's).
+    fn store_near_first(&mut self, at: Option<(&[Vector], &[Real])>, team: &Team) {
         let m = self.csr_first.len();
+        if let Some((pos, radius)) = at {
+            let far_gap = FAR_GAP_OF_SKIN * self.skin;
+            self.csr_far.clear();
+            self.csr_far.extend((0..m).map(|c| {
+                let (i, j) = (self.csr_first[c] as usize, self.csr_second[c] as usize);
+                is_far(pos, radius, i, j, far_gap)
+            }));
+        }
         self.first.resize(m, 0);
         self.second.resize(m, 0);
         self.spring.resize(m, TANGENT_ZERO);
         self.stored.resize(m, 0);
-        let far_gap = FAR_GAP_OF_SKIN * self.skin;
         let (first, second, spring, stored) = (
             SharedMut::new(&mut self.first),
             SharedMut::new(&mut self.second),
@@ -433,6 +459,7 @@ impl NeighbourList {
             SharedMut::new(&mut self.stored),
         );
         let (cf, cs, csp) = (&self.csr_first, &self.csr_second, &self.csr_spring);
+        let flags = &self.csr_far;
         team.for_each_index(PAIR_PARTS, |q| {
             let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
             // SAFETY: parts cover disjoint ranges of pairs, and each writes only its own.
@@ -444,17 +471,18 @@ impl NeighbourList {
                     stored.range(r.clone()),
                 )
             };
-            let mut w = 0;
-            for far in [false, true] {
-                for c in r.clone() {
-                    let (i, j) = (cf[c] as usize, cs[c] as usize);
-                    let gap = (pos[i] - pos[j]).norm() - radius[i] - radius[j];
-                    if (gap >= far_gap) == far {
-                        (first[w], second[w], spring[w]) = (cf[c], cs[c], csp[c]);
-                        stored[c - r.start] = (r.start + w) as u32;
-                        w += 1;
-                    }
-                }
+            // Where each pair goes (its flag decides; no branch on it, which is unpredictable),
+            // then every pair is written there.
+            let near = flags[r.clone()].iter().filter(|&&f| !f).count();
+            let (mut to_near, mut to_far) = (0, near);
+            for (&far, s) in flags[r.clone()].iter().zip(stored.iter_mut()) {
+                let w = if far { to_far } else { to_near };
+                (to_near, to_far) = (to_near + !far as usize, to_far + far as usize);
+                *s = (r.start + w) as u32;
+            }
+            for (c, &s) in r.clone().zip(stored.iter()) {
+                let w = s as usize - r.start;
+                (first[w], second[w], spring[w]) = (cf[c], cs[c], csp[c]);
             }
         });
     }
@@ -535,7 +563,7 @@ impl NeighbourList {
         self.csr_spring = s.spring;
         // Stored as the build stored it, from the positions at that build.
         let radius = p.radius.clone();
-        self.store_near_first(&pos_at_build, &radius, &Team::new(1));
+        self.store_near_first(Some((&pos_at_build, &radius)), &Team::new(1));
         self.builds = s.builds;
         self.slot_of_id.clear();
         self.slot_of_id.resize(p.next_id as usize, NONE);
@@ -545,6 +573,14 @@ impl NeighbourList {
         self.finish_build(p);
         p.pos_at_build = pos_at_build;
     }
+}
+
+/// Whether the pair of slots `i`, `j` has a gap |x_i - x_j| - r_i - r_j of at least `far_gap`
+/// (m) at `pos` (compared squared: no square root per pair at a build).
+#[inline]
+pub(crate) fn is_far(pos: &[Vector], radius: &[Real], i: usize, j: usize, far_gap: Real) -> bool {
+    let reach = radius[i] + radius[j] + far_gap;
+    (pos[i] - pos[j]).norm_squared() >= reach * reach
 }
 
 /// All pairs closer than `r_i + r_j + skin`, by brute force (for tests), as sorted slot pairs.

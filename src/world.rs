@@ -504,6 +504,18 @@ impl World {
 
     /// Gathers forces per particle, adds walls and gravity, and updates the state.
     pub fn particle_loop(&mut self, update: bool) {
+        self.particle_passes(true, update);
+    }
+
+    /// The particle loop's wall contacts alone (eq. 11-17), for the kernel benchmark: the wall
+    /// forces are added to the forces of the last particle loop (which this leaves changed).
+    pub fn wall_contact_pass(&mut self) {
+        self.particle_passes(false, false);
+    }
+
+    /// The particle loop: the pair sums when `sums` (else the forces are left as they are),
+    /// the wall contacts, and the integrator's update when `update`.
+    fn particle_passes(&mut self, sums: bool, update: bool) {
         let n = self.particles.len();
         if self.wall_mask.len() != n {
             self.update_wall_mask();
@@ -590,7 +602,9 @@ impl World {
                 let e = (a + UPDATE_BLOCK).min(r.end);
                 let (ka, ke) = (a - i0, e - i0);
                 // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
-                sum_bands(acc, n, part_slots, a..e, &mut fo[ka..ke], &mut to[ka..ke]);
+                if sums {
+                    sum_bands(acc, n, part_slots, a..e, &mut fo[ka..ke], &mut to[ka..ke]);
+                }
                 // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
                 let here = cand.partition_point(|&i| (i as usize) < e);
                 let (block_cand, rest) = cand.split_at(here);
@@ -671,6 +685,12 @@ impl World {
                 self.needs_rebuild = true;
             }
         }
+    }
+
+    /// Slots of the particles that may touch a wall before the next rebuild (their wall mask
+    /// is not empty), in slot order.
+    pub fn wall_candidates(&self) -> &[u32] {
+        &self.wall_candidates
     }
 
     /// The wall forces of the last step ([`World::record_wall_forces`]) of the particles that
@@ -1101,15 +1121,19 @@ mod tests {
         }
         // The stored order: within each part near pairs first, far ones after, and some far.
         let p = &w.particles;
-        let gap = |k: usize| {
-            let (i, j) = (w.nl.first[k] as usize, w.nl.second[k] as usize);
-            (p.pos[i] - p.pos[j]).norm() - p.radius[i] - p.radius[j]
-        };
         let far_gap = crate::grid::FAR_GAP_OF_SKIN * w.nl.skin;
+        let far_at = |k: usize| {
+            let (i, j) = (w.nl.first[k] as usize, w.nl.second[k] as usize);
+            let gap = (p.pos[i] - p.pos[j]).norm() - p.radius[i] - p.radius[j];
+            let far = crate::grid::is_far(&p.pos, &p.radius, i, j, far_gap);
+            // The squared test agrees with the gap (up to rounding at the threshold).
+            assert!(far == (gap >= far_gap) || (gap - far_gap).abs() < 1e-12);
+            far
+        };
         let mut far = 0;
         for q in 0..PAIR_PARTS {
             let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
-            let is_far: Vec<bool> = r.clone().map(|k| gap(k) >= far_gap).collect();
+            let is_far: Vec<bool> = r.clone().map(far_at).collect();
             assert!(is_far.windows(2).all(|f| f[0] <= f[1]), "part {q}");
             far += is_far.iter().filter(|&&f| f).count();
         }
