@@ -11,10 +11,12 @@
 //! within each part the list is stored with the pairs whose gap at the build was under
 //! [`FAR_GAP_OF_SKIN`] skins first and the others ("far") after them, each group in CSR order.
 //! Far pairs rarely touch before the next build, so their blocks of eight are mostly skipped by
-//! the kernel's touch test (the pair loop 90-95 -> 78-83 us on the reference scene, 1 thread);
+//! the kernel's touch test (the pair loop 88-92 -> 82-86 us on the reference scene, 1 thread);
 //! when none of them touches, a part adds the same forces in the same order as the plain CSR
-//! list (a pair that does not touch adds exact zeros), so the sums are bitwise the same. The
-//! CSR order stays the list's identity: saved states and the contact history use it.
+//! list (a pair that does not touch adds exact zeros), so the sums are bitwise the same (the
+//! 20,000 reference steps end in the same state). When one does touch, its force comes after its
+//! part's near pairs: the same additions in another order. The CSR order stays the list's
+//! identity: saved states and the contact history use it.
 
 use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector, TANGENT_ZERO};
 use crate::pair_kernel::PAIR_PARTS;
@@ -22,9 +24,10 @@ use crate::parallel::{SharedMut, Team};
 use crate::particles::Particles;
 
 /// A listed pair whose gap at the build, |x_i - x_j| - r_i - r_j, is at least this many skins
-/// is stored after the near pairs of its part of the list (see the module text). An eighth:
-/// about a fifth of the pairs of a settled pile (the pair loop was fastest with it, against a
-/// quarter and a half).
+/// is stored after the near pairs of its part of the list (see the module text). A quarter: 17 %
+/// of the pairs of the settled reference scene. An eighth (22 %) made the pair loop about 3 %
+/// faster still, but then far pairs touched within the 20,000 reference steps; a half, 2 %
+/// slower.
 pub const FAR_GAP_OF_SKIN: Real = 0.25;
 
 const NONE: u32 = u32::MAX;
