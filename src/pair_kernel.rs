@@ -603,14 +603,15 @@ pub(crate) fn named(name: &str) -> PairKernel {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::contact::Damping;
     use crate::grid::NeighbourList;
     use crate::particles::{MassModel, ParticleInit, Particles};
 
-    /// A jammed random pile with random spins and springs large enough to slip.
-    fn pile() -> (Particles, NeighbourList) {
+    /// A jammed random pile with random spins and springs large enough to slip (also the
+    /// world's tests' pile).
+    pub(crate) fn pile() -> (Particles, NeighbourList) {
         let mut p = Particles::default();
         let mut rng = crate::fill::Rng::new(3);
         for i in 0..40 {

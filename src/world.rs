@@ -1057,29 +1057,10 @@ fn wall_contacts(
 mod tests {
     use super::*;
     use crate::contact::Damping;
-    use crate::particles::{MassModel, ParticleInit};
 
-    /// A jammed jittered pile with random velocities and spins, on one thread.
+    /// The pair kernel tests' jammed pile with random velocities and spins, on one thread.
     fn pile_world() -> World {
-        let mut p = Particles::default();
-        let mut rng = crate::fill::Rng::new(11);
-        for i in 0..40 {
-            for j in 0..40 {
-                let r = if (i + 2 * j) % 3 == 0 { 0.00375 } else { 0.003 };
-                let jitter = Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5) * 1.2e-3;
-                p.push(
-                    &ParticleInit {
-                        radius: r,
-                        pos: Vector::new(i as Real, j as Real) * 0.0066 + jitter,
-                        vel: Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5),
-                        omega: (rng.uniform() - 0.5) * 100.0,
-                        class: 0,
-                    },
-                    1033.0,
-                    MassModel::Sphere,
-                );
-            }
-        }
+        let (p, _) = crate::pair_kernel::tests::pile();
         let law = ContactLaw {
             kn: 2.8322e4,
             ks: 2.574e4,
