@@ -117,9 +117,10 @@ impl NeighbourList {
             // The old list in CSR order, its springs taken from the stored order.
             std::mem::swap(&mut self.old_start, &mut self.start);
             std::mem::swap(&mut self.old_second, &mut self.csr_second);
-            self.old_spring.clear();
-            self.old_spring
-                .extend(self.stored.iter().map(|&k| self.spring[k as usize]));
+            let mut old = std::mem::take(&mut self.old_spring);
+            old.clear();
+            old.extend(self.csr_springs());
+            self.old_spring = old;
         } else {
             self.old_start.clear();
             self.old_start.resize(n + 1, 0);
@@ -433,24 +434,16 @@ impl NeighbourList {
         std::mem::swap(&mut self.first, &mut self.csr_first);
         std::mem::swap(&mut self.second, &mut self.csr_second);
         std::mem::swap(&mut self.spring, &mut self.csr_spring);
-        self.store_near_first(None, team);
+        self.store_near_first(team);
         self.finish_build(p);
     }
 
     /// Stores the list held in `csr_*` (CSR order) as the kernel reads it: each part of
     /// [`PAIR_PARTS`] (cut as the pair loop cuts it) holds its near pairs, then its far pairs
     /// (`csr_far`: a gap at the build of at least [`FAR_GAP_OF_SKIN`] skins), each group in CSR
-    /// order. With `at`, the flags are first made from these positions and radii (the build's).
-    fn store_near_first(&mut self, at: Option<(&[Vector], &[Real])>, team: &Team) {
+    /// order.
+    fn store_near_first(&mut self, team: &Team) {
         let m = self.csr_first.len();
-        if let Some((pos, radius)) = at {
-            let far_gap = FAR_GAP_OF_SKIN * self.skin;
-            self.csr_far.clear();
-            self.csr_far.extend((0..m).map(|c| {
-                let (i, j) = (self.csr_first[c] as usize, self.csr_second[c] as usize);
-                is_far(pos, radius, i, j, far_gap)
-            }));
-        }
         self.first.resize(m, 0);
         self.second.resize(m, 0);
         self.spring.resize(m, TANGENT_ZERO);
@@ -488,6 +481,11 @@ impl NeighbourList {
                 (first[w], second[w], spring[w]) = (cf[c], cs[c], csp[c]);
             }
         });
+    }
+
+    /// The springs in CSR order (m), from the stored order.
+    fn csr_springs(&self) -> impl Iterator<Item = Tangent> + '_ {
+        self.stored.iter().map(|&k| self.spring[k as usize])
     }
 
     /// Index in the stored order of the listed pair of slots `lo < hi`, if it is listed.
@@ -547,11 +545,7 @@ impl NeighbourList {
             start: self.start.clone(),
             first: self.csr_first.clone(),
             second: self.csr_second.clone(),
-            spring: self
-                .stored
-                .iter()
-                .map(|&k| self.spring[k as usize])
-                .collect(),
+            spring: self.csr_springs().collect(),
             builds: self.builds,
         }
     }
@@ -564,9 +558,16 @@ impl NeighbourList {
         self.csr_first = s.first;
         self.csr_second = s.second;
         self.csr_spring = s.spring;
-        // Stored as the build stored it, from the positions at that build.
-        let radius = p.radius.clone();
-        self.store_near_first(Some((&pos_at_build, &radius)), &Team::new(1));
+        // Stored as the build stored it: the far flags from the positions at that build.
+        let far_gap = FAR_GAP_OF_SKIN * self.skin;
+        let (cf, cs) = (&self.csr_first, &self.csr_second);
+        self.csr_far.clear();
+        self.csr_far.extend(
+            cf.iter()
+                .zip(cs)
+                .map(|(&i, &j)| is_far(&pos_at_build, &p.radius, i as usize, j as usize, far_gap)),
+        );
+        self.store_near_first(&Team::new(1));
         self.builds = s.builds;
         self.slot_of_id.clear();
         self.slot_of_id.resize(p.next_id as usize, NONE);
