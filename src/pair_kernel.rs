@@ -738,7 +738,6 @@ pub(crate) mod tests {
         let twice: Vec<usize> = order.iter().chain(&order).copied().collect();
         resumed.first = twice.iter().map(|&k| built.first[k]).collect();
         resumed.second = twice.iter().map(|&k| built.second[k]).collect();
-        resumed.spring = twice.iter().map(|&k| built.spring[k]).collect();
         for (p, nl, mu) in [
             (&p, &resumed, 0.33),
             (&p, &built, 0.33),
