@@ -8,15 +8,14 @@
 //! values as the generic kernel (tested: `lanes_agree_with_the_generic_kernel`); it is chosen
 //! at run time, and `SILOFLOW_SIMD=off` forces the generic one.
 //!
-//! Sums: pairs come grouped by their first particle (CSR order within each part's near and far
-//! pairs, see [`crate::grid`]). The first particle's force and torque are summed in registers
-//! over its run of pairs and added once; a run ends wherever the list's first particle changes,
-//! whether the pair there touches or not ([`Run::visit`]), in both kernels, so that they add
-//! the same sums in the same order for a list in any order (tested). The second particle's are
-//! added as the pairs come. Each part of the list (see [`PAIR_PARTS`]) has its
-//! own sums, so the result does not depend on which thread ran which part. A particle's sums
-//! are one [`PairSum`] record, (f_x, f_y, t, 0) in 2-D: the lane kernel adds a pair to a sum
-//! with one 32-byte vector addition (the same additions, component by component).
+//! Sums: each touching pair adds its force and torques to its two particles' sums as it comes,
+//! in list order ([`add_pair`]), in both kernels, so that they add the same sums in the same
+//! order for a list in any order (tested). (Summing a first particle's run of pairs in
+//! registers and adding it once was 7 % slower: its data-dependent flushes mispredicted.) Each
+//! part of the list (see [`PAIR_PARTS`]) has its own sums, so the result does not depend on
+//! which thread ran which part. A particle's sums are one [`PairSum`] record, (f_x, f_y, t, 0)
+//! in 2-D: the lane kernel adds a pair to a sum with one 32-byte vector addition (the same
+//! additions, component by component).
 
 use crate::contact::{contact_force, ContactLaw};
 use crate::math::TANGENT_ZERO;
@@ -91,71 +90,29 @@ pub const PAIR_PARTS: usize = 8;
 /// output sums; [`check_slots`] checks it (the world does at each rebuild).
 pub(crate) type PairKernel = unsafe fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
 
-/// The running sums of the current first particle.
-struct Run {
-    cur: usize,
-    s: PairSum,
-}
-
-impl Run {
-    /// Empty sums for a run of pairs starting at `first[0]`.
-    fn new(first: &[u32]) -> Self {
-        Run {
-            cur: first.first().map_or(0, |&i| i as usize),
-            s: PairSum::zero(),
-        }
-    }
-
-    /// Adds one pair's force `f` (on i, minus on j) and torques `ti`, `tj` (N m).
-    ///
-    /// # Safety
-    /// `i - s0` and `j - s0` must index `acc`.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn add(
-        &mut self,
-        acc: &mut [PairSum],
-        s0: usize,
-        i: usize,
-        j: usize,
-        f: Vector,
-        ti: AngVector,
-        tj: AngVector,
-    ) {
-        if i != self.cur {
-            self.flush(acc, s0);
-            (self.cur, self.s) = (i, PairSum::zero());
-        }
-        self.s.f += f;
-        self.s.t += ti;
-        let a = acc.get_unchecked_mut(j - s0);
-        a.f -= f;
-        a.t += tj;
-    }
-
-    /// A pair of first particle `i` that adds nothing (it does not touch): the run of the
-    /// current first particle ends here if `i` is another one, as it does for a pair that
-    /// touches. Runs thus end where the list's first particle changes, touching or not, in
-    /// both kernels, which then add the same sums in the same order for a list in any order.
-    ///
-    /// # Safety
-    /// `cur - s0` must index `acc`.
-    #[inline(always)]
-    unsafe fn visit(&mut self, acc: &mut [PairSum], s0: usize, i: usize) {
-        if i != self.cur {
-            self.flush(acc, s0);
-            (self.cur, self.s) = (i, PairSum::zero());
-        }
-    }
-
-    /// # Safety
-    /// `cur - s0` must index `acc`.
-    #[inline(always)]
-    unsafe fn flush(&self, acc: &mut [PairSum], s0: usize) {
-        let a = acc.get_unchecked_mut(self.cur - s0);
-        a.f += self.s.f;
-        a.t += self.s.t;
-    }
+/// Adds one pair's force `f` (on i, minus on j) and torques `ti`, `tj` (N m) to the sums of
+/// its two particles, in that order: every pair's addition goes straight to the sums, in list
+/// order (no running sum per first particle, whose data-dependent flushes mispredicted).
+///
+/// # Safety
+/// `i - s0` and `j - s0` must index `acc`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn add_pair(
+    acc: &mut [PairSum],
+    s0: usize,
+    i: usize,
+    j: usize,
+    f: Vector,
+    ti: AngVector,
+    tj: AngVector,
+) {
+    let a = acc.get_unchecked_mut(i - s0);
+    a.f += f;
+    a.t += ti;
+    let b = acc.get_unchecked_mut(j - s0);
+    b.f -= f;
+    b.t += tj;
 }
 
 /// Whether every slot of `first` and `second` is below `n_part` and at or above `slot0` with
@@ -215,7 +172,7 @@ unsafe fn contact(
     Some((cf.force, tangent_torque(cf.ft, &n)))
 }
 
-/// Pair `k` of a run: its contact, spring, stored force (when kept) and sums.
+/// Pair `k`: its contact, spring, stored force (when kept) and sums.
 ///
 /// # Safety
 /// See [`PairKernel`].
@@ -229,7 +186,6 @@ unsafe fn one_pair(
     k: usize,
     spring: &mut [Tangent],
     force: &mut Option<&mut [Vector]>,
-    run: &mut Run,
     acc: &mut [PairSum],
     s0: usize,
 ) {
@@ -240,14 +196,13 @@ unsafe fn one_pair(
             if let Some(force) = force.as_mut() {
                 force[k] = Vector::zeros();
             }
-            run.visit(acc, s0, i);
         }
         Some((f, tq)) => {
             if let Some(force) = force.as_mut() {
                 force[k] = f;
             }
             let (ri, rj) = (*inp.radius.get_unchecked(i), *inp.radius.get_unchecked(j));
-            run.add(acc, s0, i, j, f, tq * ri, tq * rj);
+            add_pair(acc, s0, i, j, f, tq * ri, tq * rj);
         }
     }
 }
@@ -261,18 +216,9 @@ unsafe fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], 
     let len = check_lengths(first, second, eta, &out);
     let (acc, s0) = (out.acc, out.slot0);
     let (spring, mut force) = (out.spring, out.force);
-    let mut run = Run::new(first);
     for k in 0..len {
         // SAFETY: slots checked by the caller.
-        unsafe {
-            one_pair(
-                inp, first, second, eta, k, spring, &mut force, &mut run, acc, s0,
-            )
-        };
-    }
-    if len > 0 {
-        // SAFETY: cur is a checked slot.
-        unsafe { run.flush(acc, s0) };
+        unsafe { one_pair(inp, first, second, eta, k, spring, &mut force, acc, s0) };
     }
 }
 
@@ -317,54 +263,49 @@ mod lanes {
     /// Record of lane `l` in a [`Pending`] block (the order the transposes leave them in).
     const SLOT: [usize; 8] = [0, 2, 1, 3, 4, 6, 5, 7];
 
-    /// The eight records (x_l, y_l, z_l, 0) of three lane vectors, stored to `out` in the order
-    /// [`SLOT`].
+    /// The interleaved (x, y) pairs of two lane vectors, the first step of [`records`]: in
+    /// 128-bit lane m of the first, (x, y) of element 2m, of the second, of element 2m + 1.
     #[inline(always)]
-    unsafe fn records(x: __m512d, y: __m512d, z: __m512d, out: *mut f64) {
-        let zero = _mm512_setzero_pd();
-        // 128-bit lane m of xy0 / xy1: (x, y) of element 2m / 2m + 1; of z0 / z1: (z, 0).
-        let xy0 = _mm512_unpacklo_pd(x, y);
-        let xy1 = _mm512_unpackhi_pd(x, y);
-        let z0 = _mm512_unpacklo_pd(z, zero);
-        let z1 = _mm512_unpackhi_pd(z, zero);
-        let lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
-        let hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
-        _mm512_store_pd(out, _mm512_permutex2var_pd(xy0, lo, z0));
-        _mm512_store_pd(out.add(8), _mm512_permutex2var_pd(xy1, lo, z1));
-        _mm512_store_pd(out.add(16), _mm512_permutex2var_pd(xy0, hi, z0));
-        _mm512_store_pd(out.add(24), _mm512_permutex2var_pd(xy1, hi, z1));
+    unsafe fn pairs_xy(x: __m512d, y: __m512d) -> (__m512d, __m512d) {
+        (_mm512_unpacklo_pd(x, y), _mm512_unpackhi_pd(x, y))
+    }
+
+    /// The eight records (x_l, y_l, z_l, 0) of the lane vectors x, y (as [`pairs_xy`]) and z,
+    /// stored to `out` in the order [`SLOT`]: one two-source permute per two records, its
+    /// fourth elements zeroed by the mask.
+    #[inline(always)]
+    unsafe fn records((xy0, xy1): (__m512d, __m512d), z: __m512d, out: *mut f64) {
+        const M: __mmask8 = 0b0111_0111;
+        let a = _mm512_setr_epi64(0, 1, 8, 0, 2, 3, 10, 0);
+        let b = _mm512_setr_epi64(0, 1, 9, 0, 2, 3, 11, 0);
+        let c = _mm512_setr_epi64(4, 5, 12, 0, 6, 7, 14, 0);
+        let d = _mm512_setr_epi64(4, 5, 13, 0, 6, 7, 15, 0);
+        _mm512_store_pd(out, _mm512_maskz_permutex2var_pd(M, xy0, a, z));
+        _mm512_store_pd(out.add(8), _mm512_maskz_permutex2var_pd(M, xy1, b, z));
+        _mm512_store_pd(out.add(16), _mm512_maskz_permutex2var_pd(M, xy0, c, z));
+        _mm512_store_pd(out.add(24), _mm512_maskz_permutex2var_pd(M, xy1, d, z));
     }
 
     /// Adds a pending block's pairs to the sums, in list order, one 32-byte vector addition per
-    /// particle and pair (the same additions, component by component, as [`Run::add`]). Lanes
+    /// particle and pair (the same additions, component by component, as [`add_pair`]). Lanes
     /// that do not touch carry exact zeros (masked), so they are added too rather than tested:
     /// which pairs of a block touch is data-dependent, and a per-lane branch mispredicted.
+    /// (A sum starts at +0 and can never become -0, so adding a zero of either sign leaves it
+    /// as it is.)
     ///
     /// # Safety
-    /// See [`PairKernel`]; `cur - s0` and every slot of the block minus `s0` index `acc`.
+    /// See [`PairKernel`]; every slot of the block minus `s0` indexes `acc`.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn add_block(
-        cur: &mut usize,
-        run: &mut __m256d,
-        p: &Pending,
-        first: &[u32],
-        second: &[u32],
-        acc: *mut PairSum,
-        s0: usize,
-    ) {
+    unsafe fn add_block(p: &Pending, first: &[u32], second: &[u32], acc: *mut PairSum, s0: usize) {
         if p.touch == 0 {
             return;
         }
         for (l, &slot) in SLOT.iter().enumerate() {
             let i = *first.get_unchecked(p.k + l) as usize;
             let j = *second.get_unchecked(p.k + l) as usize;
-            if i != *cur {
-                let a = acc.add(*cur - s0) as *mut f64;
-                _mm256_store_pd(a, _mm256_add_pd(_mm256_load_pd(a), *run));
-                (*cur, *run) = (i, _mm256_setzero_pd());
-            }
-            *run = _mm256_add_pd(*run, _mm256_load_pd(p.to_first[slot].as_ptr()));
+            let a = acc.add(i - s0) as *mut f64;
+            let add = _mm256_load_pd(p.to_first[slot].as_ptr());
+            _mm256_store_pd(a, _mm256_add_pd(_mm256_load_pd(a), add));
             let b = acc.add(j - s0) as *mut f64;
             let add = _mm256_load_pd(p.to_second[slot].as_ptr());
             _mm256_store_pd(b, _mm256_add_pd(_mm256_load_pd(b), add));
@@ -408,6 +349,7 @@ mod lanes {
                 _mm512_set1_pd(inp.dt),
             );
             let one = _mm512_set1_pd(1.0);
+            let ks_inv = _mm512_set1_pd(1.0 / law.ks);
             let lo = _mm512_setr_epi64(0, 8, 1, 9, 2, 10, 3, 11);
             let hi = _mm512_setr_epi64(4, 12, 5, 13, 6, 14, 7, 15);
             let mut pending = Pending {
@@ -416,10 +358,6 @@ mod lanes {
                 k: 0,
                 touch: 0,
             };
-            let mut run = Run::new(first);
-            let mut run_v = _mm256_setzero_pd();
-            // The current run may hold a nonzero sum (see the blocks without a touching pair).
-            let mut run_open = true;
             for b in 0..blocks {
                 let k = b * 8;
                 let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
@@ -469,26 +407,6 @@ mod lanes {
                     if let Some(force) = force.as_mut() {
                         force[k..k + 8].fill(Vector::zeros());
                     }
-                    // Nothing to add, but the runs end as the generic kernel's do
-                    // ([`Run::visit`]): after the pending block, if a lane has another first
-                    // particle, the current run is added and the block's last one begins (the
-                    // runs in between are zero). Once a run is closed so, the next blocks
-                    // without a touching pair need no test: a zero run added later, or carried
-                    // on, adds the same.
-                    if pending.touch != 0 || run_open {
-                        let ap = acc.as_mut_ptr();
-                        add_block(&mut run.cur, &mut run_v, &pending, first, second, ap, s0);
-                        pending.touch = 0;
-                        let cur = _mm512_set1_epi64(run.cur as i64);
-                        if _mm512_cmpneq_epi64_mask(_mm512_cvtepu32_epi64(ii), cur) != 0 {
-                            let a = ap.add(run.cur - s0) as *mut f64;
-                            _mm256_store_pd(a, _mm256_add_pd(_mm256_load_pd(a), run_v));
-                            (run.cur, run_v) = (first[k + 7] as usize, _mm256_setzero_pd());
-                            run_open = false;
-                        } else {
-                            run_open = true;
-                        }
-                    }
                     continue;
                 }
                 let wi = one_of(omega);
@@ -515,12 +433,15 @@ mod lanes {
                     let s = _mm512_add_pd(s_old, _mm512_mul_pd(vt, dt));
                     let trial = _mm512_mul_pd(neg(s), ks);
                     let cap = _mm512_mul_pd(mu, _mm512_abs_pd(fnn));
-                    let gt = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(trial, cap);
-                    let lt = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(trial, neg(cap));
-                    let c = _mm512_mask_blend_pd(lt, trial, neg(cap));
-                    let c = _mm512_mask_blend_pd(gt, c, cap);
+                    // `tangent_cap`'s selects as a clamp: max(a, b) is a > b ? a : b and
+                    // min(a, b) a < b ? a : b, so `trial` is kept when equal to a bound (and
+                    // when either is NaN), as the selects keep it.
+                    let c = _mm512_min_pd(cap, _mm512_max_pd(neg(cap), trial));
                     let slip = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(trial), cap);
-                    (c, _mm512_mask_blend_pd(slip, s, _mm512_div_pd(neg(c), ks)))
+                    (
+                        c,
+                        _mm512_mask_blend_pd(slip, s, _mm512_mul_pd(neg(c), ks_inv)),
+                    )
                 } else {
                     (_mm512_setzero_pd(), s_old)
                 };
@@ -543,26 +464,20 @@ mod lanes {
                 // is issued: its long chain of dependent operations then overlaps the scalar
                 // sums (software pipelining). The sums keep their order: block by block.
                 let ap = acc.as_mut_ptr();
-                add_block(&mut run.cur, &mut run_v, &pending, first, second, ap, s0);
+                add_block(&pending, first, second, ap, s0);
                 let (ti, tj) = (_mm512_mul_pd(tq, ri), _mm512_mul_pd(tq, rj));
-                records(fx, fy, ti, pending.to_first.as_mut_ptr() as *mut f64);
-                // -f as f with the sign bit flipped: acc + (-f) is acc - f exactly.
-                let (nfx, nfy) = (neg(fx), neg(fy));
-                records(nfx, nfy, tj, pending.to_second.as_mut_ptr() as *mut f64);
+                let (xy0, xy1) = pairs_xy(fx, fy);
+                records((xy0, xy1), ti, pending.to_first.as_mut_ptr() as *mut f64);
+                // -f as f with the sign bit flipped (after the interleave, which moves bits
+                // only): acc + (-f) is acc - f exactly.
+                let xyn = (neg(xy0), neg(xy1));
+                records(xyn, tj, pending.to_second.as_mut_ptr() as *mut f64);
                 (pending.k, pending.touch) = (k, touch);
             }
             let ap = acc.as_mut_ptr();
-            add_block(&mut run.cur, &mut run_v, &pending, first, second, ap, s0);
-            let mut rs = [0.0; 4];
-            _mm256_storeu_pd(rs.as_mut_ptr(), run_v);
-            (run.s.f, run.s.t) = (Vector::new(rs[0], rs[1]), rs[2]);
+            add_block(&pending, first, second, ap, s0);
             for k in blocks * 8..len {
-                one_pair(
-                    inp, first, second, eta, k, spring, &mut force, &mut run, acc, s0,
-                );
-            }
-            if len > 0 {
-                run.flush(acc, s0);
+                one_pair(inp, first, second, eta, k, spring, &mut force, acc, s0);
             }
         }
     }
@@ -696,7 +611,7 @@ pub(crate) mod tests {
         reversed.first.reverse();
         reversed.second.reverse();
         // The pairs in a scrambled order: a first particle's pairs far apart, touching ones
-        // among others (the runs end and start again as the list's first particle changes).
+        // among others.
         let mut scrambled = built.clone();
         let m = built.len();
         for k in 0..m {
@@ -718,9 +633,10 @@ pub(crate) mod tests {
             })
             .count();
         assert!(far_touching > 10, "{far_touching} far pairs touch");
-        // A run interrupted by a block of pairs that do not touch, then resumed: block 0 ends
-        // with a touching pair of particle x, block 1 has none touching (other particles),
-        // block 2 has x's touching pair again; twice (the helper cuts the list in halves).
+        // Touching pairs of one particle on both sides of a block with none touching (which the
+        // lane kernel skips, holding the block before it pending): block 0 ends with a touching
+        // pair of particle x, block 1 has none touching (other particles), block 2 has x's
+        // touching pair again; twice (the helper cuts the list in halves).
         let touches = |k: usize| {
             let (i, j) = (built.first[k] as usize, built.second[k] as usize);
             (p.pos[i] - p.pos[j]).norm() < p.radius[i] + p.radius[j]
@@ -754,7 +670,7 @@ pub(crate) mod tests {
             };
             let plain = run(named("off"), p, nl, law);
             let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
-            // (The short list of the interrupted run: a few touching pairs, checked below.)
+            // (The short list around the skipped block: a few touching pairs, checked below.)
             let short = nl.len() < 100;
             assert!(
                 (touching > 100 || short && touching > 2) && touching < nl.len(),
