@@ -423,8 +423,8 @@ mod lanes {
                 let ny = _mm512_mul_pd(dy, inv);
                 let overlap = _mm512_sub_pd(sum, dist);
                 let w = _mm512_add_pd(_mm512_mul_pd(wi, ri), _mm512_mul_pd(wj, rj));
-                // ang_cross(w, n) = (-w n_y, w n_x)
-                let vrx = _mm512_sub_pd(_mm512_sub_pd(vxi, vxj), _mm512_mul_pd(neg(w), ny));
+                // ang_cross(w, n) = (-w n_y, w n_x); a - (-w) n_y is exactly a + w n_y.
+                let vrx = _mm512_add_pd(_mm512_sub_pd(vxi, vxj), _mm512_mul_pd(w, ny));
                 let vry = _mm512_sub_pd(_mm512_sub_pd(vyi, vyj), _mm512_mul_pd(w, nx));
                 let vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
                 let fnn = _mm512_sub_pd(_mm512_mul_pd(kn, overlap), _mm512_mul_pd(e, vn));
@@ -445,8 +445,9 @@ mod lanes {
                 } else {
                     (_mm512_setzero_pd(), s_old)
                 };
-                // F = n F_n + t F_t with t = (-n_y, n_x); torque per unit radius -F_t.
-                let fx = _mm512_add_pd(_mm512_mul_pd(nx, fnn), _mm512_mul_pd(neg(ny), ft));
+                // F = n F_n + t F_t with t = (-n_y, n_x) (a + (-n_y) F_t is exactly
+                // a - n_y F_t); torque per unit radius -F_t.
+                let fx = _mm512_sub_pd(_mm512_mul_pd(nx, fnn), _mm512_mul_pd(ny, ft));
                 let fy = _mm512_add_pd(_mm512_mul_pd(ny, fnn), _mm512_mul_pd(nx, ft));
                 let fx = _mm512_maskz_mov_pd(touch, fx);
                 let fy = _mm512_maskz_mov_pd(touch, fy);
