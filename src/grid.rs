@@ -10,13 +10,12 @@
 //! Near and far pairs: the pair kernel cuts the list into fixed parts ([`PAIR_PARTS`]), and
 //! within each part the list is stored with the pairs whose gap at the build was under
 //! [`FAR_GAP_OF_SKIN`] skins first and the others ("far") after them, each group in CSR order.
-//! Far pairs rarely touch before the next build, so their blocks of eight are mostly skipped by
-//! the kernel's touch test (the pair loop 88-92 -> 82-86 us on the reference scene, 1 thread);
-//! when none of them touches, a part adds the same forces in the same order as the plain CSR
-//! list (a pair that does not touch adds exact zeros), so the sums are bitwise the same (the
-//! 20,000 reference steps end in the same state). When one does touch, its force comes after its
-//! part's near pairs: the same additions in another order. The CSR order stays the list's
-//! identity: saved states and the contact history use it.
+//! With the threshold at zero the near pairs are those touching at the build, so their blocks of
+//! eight are full, and the far ones mostly stay apart until the next build, so their blocks are
+//! mostly skipped after the kernel's touch test. A part adds the same forces as the plain CSR
+//! list, in another order where a far pair touches (rounding only): a pair that does not touch
+//! adds nothing. The CSR order stays the list's identity: saved states and the contact history
+//! use it.
 
 use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector, TANGENT_ZERO};
 use crate::pair_kernel::PAIR_PARTS;
@@ -24,11 +23,12 @@ use crate::parallel::{SharedMut, Team};
 use crate::particles::Particles;
 
 /// A listed pair whose gap at the build, |x_i - x_j| - r_i - r_j, is at least this many skins
-/// is stored after the near pairs of its part of the list (see the module text). A quarter: 17 %
-/// of the pairs of the settled reference scene. An eighth (22 %) made the pair loop about 3 %
-/// faster still, but then far pairs touched within the 20,000 reference steps; a half, 2 %
-/// slower.
-pub const FAR_GAP_OF_SKIN: Real = 0.25;
+/// is stored after the near pairs of its part of the list (see the module text). Zero: the near
+/// pairs are the ones touching at the build. Pair loop of the settled reference scene (1 thread,
+/// lowest of 4-6 interleaved runs): a quarter of the skin 72.9 us, an eighth 70.5, a sixteenth
+/// 67.8, zero 62.2; the 20,000 reference steps (a discharge, where contacts form and break
+/// between builds) ran 9 % faster on 1 thread and 7 % on 2 with zero than with a quarter.
+pub const FAR_GAP_OF_SKIN: Real = 0.0;
 
 const NONE: u32 = u32::MAX;
 
