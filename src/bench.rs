@@ -453,6 +453,10 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
     sc.world.set_threads(threads);
     {
         let w = &mut sc.world;
+        // The production contact laws, which the settling process restores at t = 0: the
+        // settled state still carries the settling damping (the wall contacts' coefficient
+        // then took a logarithm and a square root per contact).
+        (w.pp, w.pw) = (scn.pp, scn.pw);
         w.rebuild();
         let n = w.particles.len();
         let mut out = Vec::new();
