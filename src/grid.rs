@@ -75,6 +75,9 @@ pub struct NeighbourList {
     csr_far: Vec<bool>,
     /// Per pair in CSR order, its index in the stored order.
     stored: Vec<u32>,
+    /// Per part of the stored list, how many near pairs it starts with (zero before the first
+    /// build).
+    part_near: [usize; PAIR_PARTS],
     // --- the previous list (its buffers, swapped out, not copied) and its slots by id ---
     old_start: Vec<u32>,
     old_second: Vec<u32>,
@@ -93,6 +96,12 @@ impl NeighbourList {
             skin,
             ..Default::default()
         }
+    }
+
+    /// Per part of the list ([`PAIR_PARTS`], cut as the pair loop cuts it), where its far pairs
+    /// begin: a hint for the pair kernel, which gives the same results for any value.
+    pub fn part_near(&self) -> [usize; PAIR_PARTS] {
+        self.part_near
     }
 
     /// Number of listed pairs.
@@ -456,6 +465,7 @@ impl NeighbourList {
         );
         let (cf, cs, csp) = (&self.csr_first, &self.csr_second, &self.csr_spring);
         let flags = &self.csr_far;
+        let part_near = SharedMut::new(&mut self.part_near);
         team.for_each_index(PAIR_PARTS, |q| {
             let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
             // SAFETY: parts cover disjoint ranges of pairs, and each writes only its own.
@@ -470,6 +480,8 @@ impl NeighbourList {
             // Where each pair goes (its flag decides; no branch on it, which is unpredictable),
             // then every pair is written there.
             let near = flags[r.clone()].iter().filter(|&&f| !f).count();
+            // SAFETY: entry q belongs to part q alone.
+            unsafe { part_near.range(q..q + 1)[0] = near };
             let (mut to_near, mut to_far) = (0, near);
             for (&far, s) in flags[r.clone()].iter().zip(stored.iter_mut()) {
                 let w = if far { to_far } else { to_near };

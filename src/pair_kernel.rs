@@ -83,12 +83,14 @@ pub(crate) struct PairOutput<'a> {
 pub const PAIR_PARTS: usize = 8;
 
 /// A pair kernel: inputs, first and second slots of the pairs, their dashpot coefficients
-/// (N s/m), outputs.
+/// (N s/m), outputs, and where the pairs that mostly do not touch begin (`far_from`: a hint
+/// for the lane kernel, see [`crate::grid`]'s near and far pairs; the results are the same for
+/// any value).
 ///
 /// # Safety
 /// Every slot in `first` and `second` must index the input arrays, and minus `slot0` the
 /// output sums; [`check_slots`] checks it (the world does at each rebuild).
-pub(crate) type PairKernel = unsafe fn(&PairInput, &[u32], &[u32], &[Real], PairOutput);
+pub(crate) type PairKernel = unsafe fn(&PairInput, &[u32], &[u32], &[Real], PairOutput, usize);
 
 /// Adds one pair's force `f` (on i, minus on j) and torques `ti`, `tj` (N m) to the sums of
 /// its two particles, in that order: every pair's addition goes straight to the sums, in list
@@ -222,14 +224,28 @@ unsafe fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], 
     }
 }
 
-unsafe fn generic_plain(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+unsafe fn generic_plain(
+    inp: &PairInput,
+    a: &[u32],
+    b: &[u32],
+    e: &[Real],
+    out: PairOutput,
+    _far_from: usize,
+) {
     generic(inp, a, b, e, out)
 }
 
 /// The generic kernel compiled for AVX-512 (wider registers, no other change).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn generic_avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput) {
+unsafe fn generic_avx512(
+    inp: &PairInput,
+    a: &[u32],
+    b: &[u32],
+    e: &[Real],
+    out: PairOutput,
+    _far_from: usize,
+) {
     generic(inp, a, b, e, out)
 }
 
@@ -254,7 +270,7 @@ mod lanes {
     struct Pending {
         to_first: [[f64; 4]; 8],
         to_second: [[f64; 4]; 8],
-        /// First pair of the block.
+        /// First pair of the block (its lanes are the pairs that follow).
         k: usize,
         /// Which of its pairs touch (bit per lane).
         touch: u8,
@@ -286,23 +302,33 @@ mod lanes {
         _mm512_store_pd(out.add(24), _mm512_maskz_permutex2var_pd(M, xy1, d, z));
     }
 
-    /// Adds a pending block's pairs to the sums, in list order, one 32-byte vector addition per
-    /// particle and pair (the same additions, component by component, as [`add_pair`]). Lanes
-    /// that do not touch carry exact zeros (masked), so they are added too rather than tested:
-    /// which pairs of a block touch is data-dependent, and a per-lane branch mispredicted.
-    /// (A sum starts at +0 and can never become -0, so adding a zero of either sign leaves it
-    /// as it is.)
+    /// Adds a block's pairs to the sums, in list order, one 32-byte vector addition per
+    /// particle and pair (the same additions, component by component, as [`add_pair`]); lane `l`
+    /// is pair `pair(l)`. Lanes that do not touch carry exact zeros (masked), so they are added
+    /// too rather than tested: which pairs of a block touch is data-dependent, and a per-lane
+    /// branch mispredicted. (A sum starts at +0 and can never become -0, so adding a zero of
+    /// either sign leaves it as it is.)
     ///
     /// # Safety
     /// See [`PairKernel`]; every slot of the block minus `s0` indexes `acc`.
     #[inline(always)]
-    unsafe fn add_block(p: &Pending, first: &[u32], second: &[u32], acc: *mut PairSum, s0: usize) {
+    unsafe fn add_lanes(
+        p: &Pending,
+        pair: impl Fn(usize) -> usize,
+        (first, second): (&[u32], &[u32]),
+        acc: *mut PairSum,
+        s0: usize,
+    ) {
         if p.touch == 0 {
             return;
         }
         for (l, &slot) in SLOT.iter().enumerate() {
-            let i = *first.get_unchecked(p.k + l) as usize;
-            let j = *second.get_unchecked(p.k + l) as usize;
+            // (The slots are read from the list, not from a vector stored with the block: a
+            // narrow load of a wide store that is still in flight waits for it, and that cost
+            // 14 % of the pair loop.)
+            let k = pair(l);
+            let i = *first.get_unchecked(k) as usize;
+            let j = *second.get_unchecked(k) as usize;
             let a = acc.add(i - s0) as *mut f64;
             let add = _mm256_load_pd(p.to_first[slot].as_ptr());
             _mm256_store_pd(a, _mm256_add_pd(_mm256_load_pd(a), add));
@@ -312,8 +338,203 @@ mod lanes {
         }
     }
 
+    /// Adds the pending block of consecutive pairs (from `p.k`) to the sums.
+    ///
+    /// # Safety
+    /// See [`add_lanes`].
+    #[inline(always)]
+    unsafe fn add_block(p: &Pending, list: (&[u32], &[u32]), acc: *mut PairSum, s0: usize) {
+        add_lanes(p, |l| p.k + l, list, acc, s0);
+    }
+
+    /// What every block reads: the contact law as lane vectors, and the particle arrays.
+    struct Ctx {
+        kn: __m512d,
+        ks: __m512d,
+        mu: __m512d,
+        dt: __m512d,
+        ks_inv: __m512d,
+        friction: bool,
+        pos: *const f64,
+        vel: *const f64,
+        omega: *const f64,
+        radius: *const f64,
+    }
+
+    /// A block's first particles. The list is grouped by them, so they usually lie within
+    /// eight consecutive slots from the block's first one, `i0`: their data then come from a
+    /// window of eight slots (plain loads and a permute) instead of a gather.
+    struct Firsts {
+        ii: __m256i,
+        i0: usize,
+        /// Lane offsets from `i0`, and twice them (for 2-vector arrays).
+        iw: __m512i,
+        iw2: __m512i,
+        window: bool,
+    }
+
+    impl Firsts {
+        /// The first particles `ii` of a block, `i0` the first of them.
+        #[inline(always)]
+        unsafe fn new(ii: __m256i, i0: usize, n_part: usize) -> Self {
+            let iw = _mm512_cvtepu32_epi64(_mm256_sub_epi32(ii, _mm256_set1_epi32(i0 as i32)));
+            let window =
+                i0 + 8 <= n_part && _mm512_cmplt_epu64_mask(iw, _mm512_set1_epi64(8)) == 0xff;
+            let iw2 = _mm512_slli_epi64::<1>(iw);
+            Firsts {
+                ii,
+                i0,
+                iw,
+                iw2,
+                window,
+            }
+        }
+
+        /// Component `c` (0: x, 1: y) of a 2-vector array, per lane.
+        #[inline(always)]
+        unsafe fn pair_of(&self, base: *const f64, c: i32) -> __m512d {
+            if self.window {
+                let w = base.add(2 * self.i0);
+                _mm512_permutex2var_pd(
+                    _mm512_loadu_pd(w),
+                    _mm512_add_epi64(self.iw2, _mm512_set1_epi64(c as i64)),
+                    _mm512_loadu_pd(w.add(8)),
+                )
+            } else {
+                let i2 = _mm256_slli_epi32::<1>(self.ii);
+                _mm512_i32gather_pd::<8>(i2, base.add(c as usize))
+            }
+        }
+
+        /// An array of scalars, per lane.
+        #[inline(always)]
+        unsafe fn one_of(&self, base: *const f64) -> __m512d {
+            if self.window {
+                _mm512_permutexvar_pd(self.iw, _mm512_loadu_pd(base.add(self.i0)))
+            } else {
+                _mm512_i32gather_pd::<8>(self.ii, base)
+            }
+        }
+    }
+
+    /// A block's geometry: relative positions (m), squared distances (m^2), radii (m), and
+    /// which pairs touch.
+    struct Apart {
+        dx: __m512d,
+        dy: __m512d,
+        d2: __m512d,
+        sum: __m512d,
+        ri: __m512d,
+        rj: __m512d,
+        touch: u8,
+    }
+
+    /// The geometry of the pairs of first particles `f` and second particles `jj`.
+    #[inline(always)]
+    unsafe fn geometry(c: &Ctx, f: &Firsts, jj: __m256i) -> Apart {
+        let j2 = _mm256_slli_epi32::<1>(jj);
+        let xi = f.pair_of(c.pos, 0);
+        let yi = f.pair_of(c.pos, 1);
+        let xj = _mm512_i32gather_pd::<8>(j2, c.pos);
+        let yj = _mm512_i32gather_pd::<8>(j2, c.pos.add(1));
+        let ri = f.one_of(c.radius);
+        let rj = _mm512_i32gather_pd::<8>(jj, c.radius);
+        let dx = _mm512_sub_pd(xi, xj);
+        let dy = _mm512_sub_pd(yi, yj);
+        let sum = _mm512_add_pd(ri, rj);
+        let d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+        let touch = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(sum, sum));
+        Apart {
+            dx,
+            dy,
+            d2,
+            sum,
+            ri,
+            rj,
+            touch,
+        }
+    }
+
+    /// A block's contact forces, the arithmetic of [`super::contact`] lane by lane, from its
+    /// geometry `g`, dashpot coefficients `e` (N s/m) and springs `s_old` (m): per lane the force
+    /// on the first particle (N), the torque per unit radius (N) and the new spring (m), zero
+    /// where the pair does not touch.
+    #[inline(always)]
+    unsafe fn forces(
+        c: &Ctx,
+        f: &Firsts,
+        jj: __m256i,
+        g: &Apart,
+        e: __m512d,
+        s_old: __m512d,
+    ) -> (__m512d, __m512d, __m512d, __m512d) {
+        let j2 = _mm256_slli_epi32::<1>(jj);
+        let wi = f.one_of(c.omega);
+        let wj = _mm512_i32gather_pd::<8>(jj, c.omega);
+        let vxi = f.pair_of(c.vel, 0);
+        let vyi = f.pair_of(c.vel, 1);
+        let vxj = _mm512_i32gather_pd::<8>(j2, c.vel);
+        let vyj = _mm512_i32gather_pd::<8>(j2, c.vel.add(1));
+        let dist = _mm512_sqrt_pd(g.d2);
+        let inv = _mm512_div_pd(_mm512_set1_pd(1.0), dist);
+        let nx = _mm512_mul_pd(g.dx, inv);
+        let ny = _mm512_mul_pd(g.dy, inv);
+        let overlap = _mm512_sub_pd(g.sum, dist);
+        let w = _mm512_add_pd(_mm512_mul_pd(wi, g.ri), _mm512_mul_pd(wj, g.rj));
+        // ang_cross(w, n) = (-w n_y, w n_x); a - (-w) n_y is exactly a + w n_y.
+        let vrx = _mm512_add_pd(_mm512_sub_pd(vxi, vxj), _mm512_mul_pd(w, ny));
+        let vry = _mm512_sub_pd(_mm512_sub_pd(vyi, vyj), _mm512_mul_pd(w, nx));
+        let vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
+        let fnn = _mm512_sub_pd(_mm512_mul_pd(c.kn, overlap), _mm512_mul_pd(e, vn));
+        let (ft, s_new) = if c.friction {
+            let vt = _mm512_sub_pd(_mm512_mul_pd(nx, vry), _mm512_mul_pd(ny, vrx));
+            let s = _mm512_add_pd(s_old, _mm512_mul_pd(vt, c.dt));
+            let trial = _mm512_mul_pd(neg(s), c.ks);
+            let cap = _mm512_mul_pd(c.mu, _mm512_abs_pd(fnn));
+            // `tangent_cap`'s selects as a clamp: max(a, b) is a > b ? a : b and min(a, b)
+            // a < b ? a : b, so `trial` is kept when equal to a bound (and when either is
+            // NaN), as the selects keep it.
+            let cl = _mm512_min_pd(cap, _mm512_max_pd(neg(cap), trial));
+            let slip = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(trial), cap);
+            (
+                cl,
+                _mm512_mask_blend_pd(slip, s, _mm512_mul_pd(neg(cl), c.ks_inv)),
+            )
+        } else {
+            (_mm512_setzero_pd(), s_old)
+        };
+        // F = n F_n + t F_t with t = (-n_y, n_x) (a + (-n_y) F_t is exactly a - n_y F_t);
+        // torque per unit radius -F_t.
+        let fx = _mm512_sub_pd(_mm512_mul_pd(nx, fnn), _mm512_mul_pd(ny, ft));
+        let fy = _mm512_add_pd(_mm512_mul_pd(ny, fnn), _mm512_mul_pd(nx, ft));
+        let t = g.touch;
+        (
+            _mm512_maskz_mov_pd(t, fx),
+            _mm512_maskz_mov_pd(t, fy),
+            _mm512_maskz_mov_pd(t, neg(ft)),
+            _mm512_maskz_mov_pd(t, s_new),
+        )
+    }
+
+    /// A block's records, (f_x, f_y, t_i, 0) and (-f_x, -f_y, t_j, 0) per lane, into `p`.
+    #[inline(always)]
+    unsafe fn fill(p: &mut Pending, (fx, fy, tq): (__m512d, __m512d, __m512d), g: &Apart) {
+        let (ti, tj) = (_mm512_mul_pd(tq, g.ri), _mm512_mul_pd(tq, g.rj));
+        let (xy0, xy1) = pairs_xy(fx, fy);
+        records((xy0, xy1), ti, p.to_first.as_mut_ptr() as *mut f64);
+        // -f as f with the sign bit flipped (after the interleave, which moves bits only):
+        // acc + (-f) is acc - f exactly.
+        let xyn = (neg(xy0), neg(xy1));
+        records(xyn, tj, p.to_second.as_mut_ptr() as *mut f64);
+        p.touch = g.touch;
+    }
+
     /// Eight pairs at a time, the same arithmetic as [`super::contact`] lane by lane; the tail
-    /// and the sums go through the scalar code.
+    /// goes through the scalar code. The pairs before `far_from` (most touch) are taken block by
+    /// block; after it (most do not) each block is only tested, and its touching pairs are
+    /// collected, in list order, into full blocks of eight: a new contact among the far pairs
+    /// then costs an eighth of a block, not a whole one. Either way the pairs are added in list
+    /// order, so `far_from` changes the time, not the results.
     ///
     /// # Safety
     /// See [`PairKernel`]; the CPU must have AVX-512F.
@@ -324,32 +545,33 @@ mod lanes {
         second: &[u32],
         eta: &[Real],
         out: PairOutput,
+        far_from: usize,
     ) {
         let len = check_lengths(first, second, eta, &out);
         let (acc, s0) = (out.acc, out.slot0);
         let (spring, mut force) = (out.spring, out.force);
         let law = inp.law;
-        let friction = law.has_friction();
-        let pos = inp.pos.as_ptr() as *const f64;
-        let vel = inp.vel.as_ptr() as *const f64;
-        let (omega, radius) = (inp.omega.as_ptr(), inp.radius.as_ptr());
         let n_part = inp
             .pos
             .len()
             .min(inp.vel.len())
             .min(inp.omega.len())
             .min(inp.radius.len());
-        let blocks = len / 8;
-        // SAFETY: all slots were checked by the caller; block loads stay below `len`.
+        // SAFETY: all slots were checked by the caller; block loads stay below `len`, and the
+        // collected pair indices are below `len`.
         unsafe {
-            let (kn, ks, mu, dt) = (
-                _mm512_set1_pd(law.kn),
-                _mm512_set1_pd(law.ks),
-                _mm512_set1_pd(law.mu),
-                _mm512_set1_pd(inp.dt),
-            );
-            let one = _mm512_set1_pd(1.0);
-            let ks_inv = _mm512_set1_pd(1.0 / law.ks);
+            let c = Ctx {
+                kn: _mm512_set1_pd(law.kn),
+                ks: _mm512_set1_pd(law.ks),
+                mu: _mm512_set1_pd(law.mu),
+                dt: _mm512_set1_pd(inp.dt),
+                ks_inv: _mm512_set1_pd(1.0 / law.ks),
+                friction: law.has_friction(),
+                pos: inp.pos.as_ptr() as *const f64,
+                vel: inp.vel.as_ptr() as *const f64,
+                omega: inp.omega.as_ptr(),
+                radius: inp.radius.as_ptr(),
+            };
             let lo = _mm512_setr_epi64(0, 8, 1, 9, 2, 10, 3, 11);
             let hi = _mm512_setr_epi64(4, 12, 5, 13, 6, 14, 7, 15);
             let mut pending = Pending {
@@ -358,126 +580,104 @@ mod lanes {
                 k: 0,
                 touch: 0,
             };
-            for b in 0..blocks {
-                let k = b * 8;
+            let list = (first, second);
+            let ap = acc.as_mut_ptr();
+            let sp = spring.as_mut_ptr();
+            let near_end = far_from.min(len) / 8 * 8;
+            let mut k = 0;
+            // The near pairs, block by block.
+            while k < near_end {
                 let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
                 let jj = _mm256_loadu_si256(second.as_ptr().add(k) as *const __m256i);
-                let (i2, j2) = (_mm256_slli_epi32::<1>(ii), _mm256_slli_epi32::<1>(jj));
-                // A block's first particles (the list is grouped by them) usually lie within
-                // eight consecutive slots from the block's first one: then their data come from
-                // a window of eight slots (plain loads and a permute) instead of a gather.
-                let i0 = first[k] as usize;
-                let iw = _mm512_cvtepu32_epi64(_mm256_sub_epi32(ii, _mm256_set1_epi32(i0 as i32)));
-                let window =
-                    i0 + 8 <= n_part && _mm512_cmplt_epu64_mask(iw, _mm512_set1_epi64(8)) == 0xff;
-                let iw2 = _mm512_slli_epi64::<1>(iw);
-                // Component `c` (0: x, 1: y) of a 2-vector array, per first particle.
-                let pair_of = |base: *const f64, c: i32| {
-                    if window {
-                        let w = base.add(2 * i0);
-                        _mm512_permutex2var_pd(
-                            _mm512_loadu_pd(w),
-                            _mm512_add_epi64(iw2, _mm512_set1_epi64(c as i64)),
-                            _mm512_loadu_pd(w.add(8)),
-                        )
-                    } else {
-                        _mm512_i32gather_pd::<8>(i2, base.add(c as usize))
-                    }
-                };
-                let one_of = |base: *const f64| {
-                    if window {
-                        _mm512_permutexvar_pd(iw, _mm512_loadu_pd(base.add(i0)))
-                    } else {
-                        _mm512_i32gather_pd::<8>(ii, base)
-                    }
-                };
-                let xi = pair_of(pos, 0);
-                let yi = pair_of(pos, 1);
-                let xj = _mm512_i32gather_pd::<8>(j2, pos);
-                let yj = _mm512_i32gather_pd::<8>(j2, pos.add(1));
-                let ri = one_of(radius);
-                let rj = _mm512_i32gather_pd::<8>(jj, radius);
-                let dx = _mm512_sub_pd(xi, xj);
-                let dy = _mm512_sub_pd(yi, yj);
-                let sum = _mm512_add_pd(ri, rj);
-                let d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
-                let touch = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(sum, sum));
-                if touch == 0 {
+                let f = Firsts::new(ii, first[k] as usize, n_part);
+                let g = geometry(&c, &f, jj);
+                if g.touch == 0 {
                     spring[k..k + 8].fill(TANGENT_ZERO);
                     if let Some(force) = force.as_mut() {
                         force[k..k + 8].fill(Vector::zeros());
                     }
+                    k += 8;
                     continue;
                 }
-                let wi = one_of(omega);
-                let wj = _mm512_i32gather_pd::<8>(jj, omega);
-                let vxi = pair_of(vel, 0);
-                let vyi = pair_of(vel, 1);
-                let vxj = _mm512_i32gather_pd::<8>(j2, vel);
-                let vyj = _mm512_i32gather_pd::<8>(j2, vel.add(1));
                 let e = _mm512_loadu_pd(eta.as_ptr().add(k));
-                let s_old = _mm512_loadu_pd(spring.as_ptr().add(k));
-                let dist = _mm512_sqrt_pd(d2);
-                let inv = _mm512_div_pd(one, dist);
-                let nx = _mm512_mul_pd(dx, inv);
-                let ny = _mm512_mul_pd(dy, inv);
-                let overlap = _mm512_sub_pd(sum, dist);
-                let w = _mm512_add_pd(_mm512_mul_pd(wi, ri), _mm512_mul_pd(wj, rj));
-                // ang_cross(w, n) = (-w n_y, w n_x); a - (-w) n_y is exactly a + w n_y.
-                let vrx = _mm512_add_pd(_mm512_sub_pd(vxi, vxj), _mm512_mul_pd(w, ny));
-                let vry = _mm512_sub_pd(_mm512_sub_pd(vyi, vyj), _mm512_mul_pd(w, nx));
-                let vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
-                let fnn = _mm512_sub_pd(_mm512_mul_pd(kn, overlap), _mm512_mul_pd(e, vn));
-                let (ft, s_new) = if friction {
-                    let vt = _mm512_sub_pd(_mm512_mul_pd(nx, vry), _mm512_mul_pd(ny, vrx));
-                    let s = _mm512_add_pd(s_old, _mm512_mul_pd(vt, dt));
-                    let trial = _mm512_mul_pd(neg(s), ks);
-                    let cap = _mm512_mul_pd(mu, _mm512_abs_pd(fnn));
-                    // `tangent_cap`'s selects as a clamp: max(a, b) is a > b ? a : b and
-                    // min(a, b) a < b ? a : b, so `trial` is kept when equal to a bound (and
-                    // when either is NaN), as the selects keep it.
-                    let c = _mm512_min_pd(cap, _mm512_max_pd(neg(cap), trial));
-                    let slip = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(trial), cap);
-                    (
-                        c,
-                        _mm512_mask_blend_pd(slip, s, _mm512_mul_pd(neg(c), ks_inv)),
-                    )
-                } else {
-                    (_mm512_setzero_pd(), s_old)
-                };
-                // F = n F_n + t F_t with t = (-n_y, n_x) (a + (-n_y) F_t is exactly
-                // a - n_y F_t); torque per unit radius -F_t.
-                let fx = _mm512_sub_pd(_mm512_mul_pd(nx, fnn), _mm512_mul_pd(ny, ft));
-                let fy = _mm512_add_pd(_mm512_mul_pd(ny, fnn), _mm512_mul_pd(nx, ft));
-                let fx = _mm512_maskz_mov_pd(touch, fx);
-                let fy = _mm512_maskz_mov_pd(touch, fy);
-                let tq = _mm512_maskz_mov_pd(touch, neg(ft));
-                _mm512_storeu_pd(
-                    spring.as_mut_ptr().add(k),
-                    _mm512_maskz_mov_pd(touch, s_new),
-                );
+                let s_old = _mm512_loadu_pd(sp.add(k));
+                let (fx, fy, tq, s_new) = forces(&c, &f, jj, &g, e, s_old);
+                _mm512_storeu_pd(sp.add(k), s_new);
                 if let Some(force) = force.as_mut() {
                     let fp = force.as_mut_ptr().add(k) as *mut f64;
                     _mm512_storeu_pd(fp, _mm512_permutex2var_pd(fx, lo, fy));
                     _mm512_storeu_pd(fp.add(8), _mm512_permutex2var_pd(fx, hi, fy));
                 }
-                // The previous touching block's sums, added now that this block's arithmetic
-                // is issued: its long chain of dependent operations then overlaps the scalar
-                // sums (software pipelining). The sums keep their order: block by block.
-                let ap = acc.as_mut_ptr();
-                add_block(&pending, first, second, ap, s0);
-                let (ti, tj) = (_mm512_mul_pd(tq, ri), _mm512_mul_pd(tq, rj));
-                let (xy0, xy1) = pairs_xy(fx, fy);
-                records((xy0, xy1), ti, pending.to_first.as_mut_ptr() as *mut f64);
-                // -f as f with the sign bit flipped (after the interleave, which moves bits
-                // only): acc + (-f) is acc - f exactly.
-                let xyn = (neg(xy0), neg(xy1));
-                records(xyn, tj, pending.to_second.as_mut_ptr() as *mut f64);
-                (pending.k, pending.touch) = (k, touch);
+                // The previous block's sums, added now that this block's arithmetic is issued:
+                // its long chain of dependent operations then overlaps the scalar sums
+                // (software pipelining). The sums keep their order: block by block.
+                add_block(&pending, list, ap, s0);
+                fill(&mut pending, (fx, fy, tq), &g);
+                pending.k = k;
+                k += 8;
             }
-            let ap = acc.as_mut_ptr();
-            add_block(&pending, first, second, ap, s0);
-            for k in blocks * 8..len {
+            // The far pairs: each block tested, its touching pairs collected (in list order,
+            // in a ring of 16) and computed eight at a time; the springs (and forces) of the
+            // others are zeroed. The pending block is added before a collected one, which is
+            // added at once (no pipelining: these are few).
+            let mut got = [0u32; 16];
+            let (mut head, mut n_got) = (0usize, 0usize);
+            while k + 8 <= len {
+                let ii = _mm256_loadu_si256(first.as_ptr().add(k) as *const __m256i);
+                let jj = _mm256_loadu_si256(second.as_ptr().add(k) as *const __m256i);
+                let f = Firsts::new(ii, first[k] as usize, n_part);
+                let touch = geometry(&c, &f, jj).touch;
+                _mm512_mask_storeu_pd(sp.add(k), !touch, _mm512_setzero_pd());
+                if let Some(force) = force.as_mut() {
+                    // (The touching ones are written when they are computed.)
+                    force[k..k + 8].fill(Vector::zeros());
+                }
+                let mut t = touch;
+                while t != 0 {
+                    got[(head + n_got) % 16] = (k + t.trailing_zeros() as usize) as u32;
+                    (n_got, t) = (n_got + 1, t & (t - 1));
+                }
+                k += 8;
+                if n_got < 8 {
+                    continue;
+                }
+                let idx: [u32; 8] = std::array::from_fn(|l| got[(head + l) % 16]);
+                (head, n_got) = ((head + 8) % 16, n_got - 8);
+                let kk = _mm256_setr_epi32(
+                    idx[0] as i32,
+                    idx[1] as i32,
+                    idx[2] as i32,
+                    idx[3] as i32,
+                    idx[4] as i32,
+                    idx[5] as i32,
+                    idx[6] as i32,
+                    idx[7] as i32,
+                );
+                let ii = _mm256_i32gather_epi32::<4>(first.as_ptr() as *const i32, kk);
+                let jj = _mm256_i32gather_epi32::<4>(second.as_ptr() as *const i32, kk);
+                let f = Firsts::new(ii, first[idx[0] as usize] as usize, n_part);
+                let g = geometry(&c, &f, jj);
+                let e = _mm512_i32gather_pd::<8>(kk, eta.as_ptr());
+                let s_old = _mm512_i32gather_pd::<8>(kk, sp);
+                let (fx, fy, tq, s_new) = forces(&c, &f, jj, &g, e, s_old);
+                _mm512_i32scatter_pd::<8>(sp, kk, s_new);
+                if let Some(force) = force.as_mut() {
+                    let (fp, k2) = (force.as_mut_ptr() as *mut f64, _mm256_slli_epi32::<1>(kk));
+                    _mm512_i32scatter_pd::<8>(fp, k2, fx);
+                    _mm512_i32scatter_pd::<8>(fp.add(1), k2, fy);
+                }
+                add_block(&pending, list, ap, s0);
+                fill(&mut pending, (fx, fy, tq), &g);
+                add_lanes(&pending, |l| idx[l] as usize, list, ap, s0);
+                pending.touch = 0;
+            }
+            add_block(&pending, list, ap, s0);
+            // Left: the collected pairs short of a block, then the tail, in list order.
+            for l in 0..n_got {
+                let kc = got[(head + l) % 16] as usize;
+                one_pair(inp, first, second, eta, kc, spring, &mut force, acc, s0);
+            }
+            for k in k..len {
                 one_pair(inp, first, second, eta, k, spring, &mut force, acc, s0);
             }
         }
@@ -555,7 +755,15 @@ pub(crate) mod tests {
 
     type Out = (Vec<Tangent>, Vec<Vector>, Vec<PairSum>);
 
-    fn run(kernel: PairKernel, p: &Particles, nl: &NeighbourList, law: ContactLaw) -> Out {
+    /// The kernel's three passes over the list, cut in two halves; `far_from(len)` gives a
+    /// half's far start, and `keep` keeps the pair forces (else they are left zero).
+    fn run(
+        kernel: PairKernel,
+        (p, nl): (&Particles, &NeighbourList),
+        law: ContactLaw,
+        far_from: fn(usize) -> usize,
+        keep: bool,
+    ) -> Out {
         let m = nl.len();
         let eta: Vec<Real> = (0..m)
             .map(|k| {
@@ -591,10 +799,11 @@ pub(crate) mod tests {
                         &eta[a..b],
                         PairOutput {
                             spring: s,
-                            force: Some(f),
+                            force: keep.then_some(f),
                             acc: &mut acc,
                             slot0: 0,
                         },
+                        far_from(b - a),
                     )
                 };
             }
@@ -669,7 +878,7 @@ pub(crate) mod tests {
                 mu,
                 damping: Damping::Gamma(8250.0),
             };
-            let plain = run(named("off"), p, nl, law);
+            let plain = run(named("off"), (p, nl), law, |len| len, true);
             let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
             // (The short list around the skipped block: a few touching pairs, checked below.)
             let short = nl.len() < 100;
@@ -689,9 +898,20 @@ pub(crate) mod tests {
                 mu == 0.0 || short || slipping > 10,
                 "only {slipping} contacts near the cap"
             );
+            // Where the far pairs begin is a hint for the lane kernel: every pair collected
+            // (0), a third, none (the whole list, or more).
+            let fars: [fn(usize) -> usize; 4] = [|_| 0, |len| len / 3, |len| len, |_| usize::MAX];
             for name in ["avx512-generic", "avx512", "best"] {
+                for (f, far) in fars.iter().enumerate() {
+                    assert!(
+                        run(named(name), (p, nl), law, *far, true) == plain,
+                        "kernel {name}, mu {mu}, far start {f}"
+                    );
+                }
+                // Without the kept forces: the same springs and sums.
+                let (spring, _, acc) = run(named(name), (p, nl), law, |len| len / 3, false);
                 assert!(
-                    run(named(name), p, nl, law) == plain,
+                    spring == plain.0 && acc == plain.2,
                     "kernel {name}, mu {mu}"
                 );
             }

@@ -467,6 +467,7 @@ impl World {
         };
         let (first, second, pair_eta) = (&self.nl.first, &self.nl.second, &self.pair_eta);
         let part_slots = &self.part_slots;
+        let part_near = self.nl.part_near();
         let record = self.record_pair_forces;
         let spring = SharedMut::new(&mut self.nl.spring);
         let force = SharedMut::new(&mut self.nl.force);
@@ -497,6 +498,7 @@ impl World {
                     &second[r.clone()],
                     &pair_eta[r],
                     out,
+                    part_near[q],
                 )
             };
         });
