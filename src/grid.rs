@@ -11,10 +11,11 @@
 //! within each part the list is stored with the pairs whose gap at the build was under
 //! [`FAR_GAP_OF_SKIN`] skins first and the others ("far") after them, each group in CSR order.
 //! With the threshold at zero the near pairs are those touching at the build, so their blocks of
-//! eight are full, and the far ones mostly stay apart until the next build, so their blocks are
-//! mostly skipped after the kernel's touch test. A part adds the same forces as the plain CSR
-//! list, in another order where a far pair touches (rounding only): a pair that does not touch
-//! adds nothing. The CSR order stays the list's identity: saved states and the contact history
+//! eight are full, and the far ones mostly stay apart until the next build: the kernel only
+//! tests their blocks and computes the few that have come to touch in collected blocks of eight
+//! ([`NeighbourList::part_near`] tells it where each part's far pairs begin). A part adds the
+//! same forces as the plain CSR list, in another order where a far pair touches (rounding
+//! only): a pair that does not touch adds nothing. The CSR order stays the list's identity: saved states and the contact history
 //! use it.
 
 use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector, TANGENT_ZERO};
