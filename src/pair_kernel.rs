@@ -209,12 +209,20 @@ unsafe fn one_pair(
     }
 }
 
-/// The kernel for every build (see the module text).
+/// The kernel for every build (see the module text); it takes the pairs in list order, so the
+/// far start (the lane kernel's hint) does not concern it.
 ///
 /// # Safety
 /// See [`PairKernel`].
 #[inline(always)]
-unsafe fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], out: PairOutput) {
+unsafe fn generic(
+    inp: &PairInput,
+    first: &[u32],
+    second: &[u32],
+    eta: &[Real],
+    out: PairOutput,
+    _far_from: usize,
+) {
     let len = check_lengths(first, second, eta, &out);
     let (acc, s0) = (out.acc, out.slot0);
     let (spring, mut force) = (out.spring, out.force);
@@ -222,17 +230,6 @@ unsafe fn generic(inp: &PairInput, first: &[u32], second: &[u32], eta: &[Real], 
         // SAFETY: slots checked by the caller.
         unsafe { one_pair(inp, first, second, eta, k, spring, &mut force, acc, s0) };
     }
-}
-
-unsafe fn generic_plain(
-    inp: &PairInput,
-    a: &[u32],
-    b: &[u32],
-    e: &[Real],
-    out: PairOutput,
-    _far_from: usize,
-) {
-    generic(inp, a, b, e, out)
 }
 
 /// The generic kernel compiled for AVX-512 (wider registers, no other change).
@@ -244,9 +241,9 @@ unsafe fn generic_avx512(
     b: &[u32],
     e: &[Real],
     out: PairOutput,
-    _far_from: usize,
+    far_from: usize,
 ) {
-    generic(inp, a, b, e, out)
+    generic(inp, a, b, e, out, far_from)
 }
 
 /// The explicit eight-lane 2-D kernel.
@@ -697,7 +694,7 @@ pub(crate) fn named(name: &str) -> PairKernel {
     #[cfg(target_arch = "x86_64")]
     {
         if !std::arch::is_x86_feature_detected!("avx512f") {
-            return generic_plain;
+            return generic;
         }
         // SAFETY (below): the CPU has AVX-512F.
         let gen512: PairKernel = generic_avx512;
@@ -706,7 +703,7 @@ pub(crate) fn named(name: &str) -> PairKernel {
         #[cfg(feature = "dim3")]
         let best: PairKernel = gen512;
         match name {
-            "off" => generic_plain,
+            "off" => generic,
             "avx512-generic" => gen512,
             _ => best,
         }
@@ -714,7 +711,7 @@ pub(crate) fn named(name: &str) -> PairKernel {
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = name;
-        generic_plain
+        generic
     }
 }
 
