@@ -46,7 +46,7 @@ pub struct NeighbourList {
     /// Verlet skin (m).
     pub skin: Real,
     /// `start[i]..start[i + 1]` indexes the pairs whose first particle is slot i in the list's
-    /// CSR order ([`NeighbourList::stored`] maps it to the stored order).
+    /// CSR order (`NeighbourList::stored` maps it to the stored order).
     pub start: Vec<u32>,
     /// First particle (slot) of each pair, in the stored order (per part of the list, its near
     /// pairs, then its far pairs).

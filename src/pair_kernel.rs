@@ -1,7 +1,7 @@
 //! The pair contact kernel: the contact force of every listed pair (paper eq. 4-10) and its
 //! sums per particle, the hot loop of a step.
 //!
-//! One source of physics: [`generic`] is written against the dimension-generic math of
+//! One source of physics: `generic` is written against the dimension-generic math of
 //! [`crate::math`] and [`crate::contact::contact_force`], and serves every build. On x86-64
 //! CPUs with AVX-512 the 2-D build also has an explicit eight-lane version of the same
 //! arithmetic, operation for operation (no fused multiply-add, same order), so it gives the same
@@ -9,7 +9,7 @@
 //! at run time, and `SILOFLOW_SIMD=off` forces the generic one.
 //!
 //! Sums: each touching pair adds its force and torques to its two particles' sums as it comes,
-//! in list order ([`add_pair`]), in both kernels, so that they add the same sums in the same
+//! in list order (`add_pair`), in both kernels, so that they add the same sums in the same
 //! order for a list in any order (tested). (Summing a first particle's run of pairs in
 //! registers and adding it once was 7 % slower: its data-dependent flushes mispredicted.) Each
 //! part of the list (see [`PAIR_PARTS`]) has its own sums, so the result does not depend on
@@ -346,12 +346,19 @@ mod lanes {
 
     /// What every block reads: the contact law as lane vectors, and the particle arrays.
     struct Ctx {
+        /// Normal stiffness k_n (N/m).
         kn: __m512d,
+        /// Tangential stiffness k_s (N/m).
         ks: __m512d,
+        /// Friction coefficient mu (-).
         mu: __m512d,
+        /// Time step (s).
         dt: __m512d,
+        /// 1 / k_s (m/N).
         ks_inv: __m512d,
+        /// Whether the tangential sub-model runs ([`ContactLaw::has_friction`]).
         friction: bool,
+        /// Positions (m), velocities (m/s), as (x, y) pairs; spins (rad/s); radii (m).
         pos: *const f64,
         vel: *const f64,
         omega: *const f64,

@@ -1,7 +1,7 @@
 //! Walls: finite line segments with their own material (Table 1's particle-wall column) and
 //! velocity, and the paper's three particle-wall contact cases (eq. 12-17).
 //!
-//! In a step, [`Walls::closest`] finds where a particle touches a wall; the wall loop in
+//! In a step, [`Wall::closest`] finds where a particle touches a wall; the wall loop in
 //! [`crate::world`] turns that into a force with [`crate::contact::contact_force`]. The
 //! tangential spring of a particle-wall contact is kept per particle, keyed by wall index.
 

@@ -731,7 +731,7 @@ impl World {
 
     /// The largest overlap ratio ([`World::max_overlap_ratio`]) and the elastic energy (J,
     /// [`World::elastic_energy`]) in one pass over the pairs and the particles near walls, on
-    /// the team: [`SCAN_PARTS`] fixed parts, each with its own maximum and sum, reduced in part
+    /// the team: `SCAN_PARTS` fixed parts, each with its own maximum and sum, reduced in part
     /// order (the same result on any number of threads). The run guard calls it every 200 steps.
     pub fn overlap_and_elastic_energy(&self) -> (Real, Real) {
         let p = &self.particles;
@@ -792,7 +792,7 @@ impl World {
             .fold((0.0, 0.0), |(w, e), &(a, b)| (Real::max(w, a), e + b))
     }
 
-    /// Everything needed to continue this world bitwise (see [`crate::state`]).
+    /// Everything needed to continue this world bitwise (see [`crate::driver::SavedState`]).
     pub fn export(&self) -> WorldState {
         WorldState {
             particles: self.particles.clone(),
