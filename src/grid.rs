@@ -15,8 +15,8 @@
 //! tests their blocks and computes the few that have come to touch in collected blocks of eight
 //! ([`NeighbourList::part_near`] tells it where each part's far pairs begin). A part adds the
 //! same forces as the plain CSR list, in another order where a far pair touches (rounding
-//! only): a pair that does not touch adds nothing. The CSR order stays the list's identity: saved states and the contact history
-//! use it.
+//! only): a pair that does not touch adds nothing. The CSR order stays the list's identity:
+//! saved states and the contact history use it.
 
 use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector, TANGENT_ZERO};
 use crate::pair_kernel::PAIR_PARTS;
