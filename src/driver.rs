@@ -49,6 +49,10 @@ pub struct RunLog {
 }
 
 /// A scene's hook into the step loop (MercuryDPM's actionsBeforeTimeStep / AfterTimeStep).
+///
+/// The run loop steps with [`World::step_deferring_kick`] between the steps it records or
+/// checks, so a process may find the velocities half a kick behind (positions, forces and the
+/// rest are final): one that reads or sets velocities calls [`World::complete_kick`] first.
 pub trait Process: Send {
     /// Called before each step.
     fn before_step(&mut self, _world: &mut World, _log: &mut RunLog) {}
@@ -269,10 +273,24 @@ pub fn setup(scn: &Scenario) -> Scene {
 impl Scene {
     /// One step: processes before, the world's step, processes after, pressure binning.
     pub fn step(&mut self) {
+        self.step_with(false);
+    }
+
+    /// [`Scene::step`] with the world's [`World::step_deferring_kick`]: for a step after which
+    /// nothing reads the velocities before the next one.
+    pub fn step_deferring_kick(&mut self) {
+        self.step_with(true);
+    }
+
+    fn step_with(&mut self, defer_kick: bool) {
         for p in self.procs.iter_mut() {
             p.before_step(&mut self.world, &mut self.log);
         }
-        self.world.step();
+        if defer_kick {
+            self.world.step_deferring_kick();
+        } else {
+            self.world.step();
+        }
         for p in self.procs.iter_mut() {
             p.after_step(&mut self.world, &mut self.log);
         }
@@ -819,7 +837,17 @@ pub fn run(
             }
             save_cache(&mut scene, &mut need_cache, scn);
             particle_steps += scene.world.particles.len() as f64;
-            scene.step();
+            // The velocities after this step are read only where it is checked or recorded
+            // (or is the last): elsewhere its last half-kick is left to the next step's pass.
+            let next = scene.world.steps + 1;
+            if next.is_multiple_of(guard_every)
+                || next.is_multiple_of(frame_every)
+                || next >= total_steps
+            {
+                scene.step();
+            } else {
+                scene.step_deferring_kick();
+            }
             while sent_events < scene.log.events.len() {
                 let (t, text) = scene.log.events[sent_events].clone();
                 let _ = tx.send(Message::Event {
@@ -876,6 +904,8 @@ pub fn run(
             }
         }
     }
+    // (A stop by a signal can come after a step that left its kick due.)
+    scene.world.complete_kick();
     if stop.is_none() {
         save_cache(&mut scene, &mut need_cache, scn);
     }

@@ -207,21 +207,27 @@ pub struct DriftReport {
 /// by particle, as the single-particle function; written over equal-length slices without
 /// branches so that it vectorises, and compiled for AVX-512 where the CPU has it (no fused
 /// multiply-add: bitwise the same results).
+///
+/// With `before = Some((g0, dt0))` each particle first takes the previous step's last
+/// half-kick, [`verlet_kick`] with acceleration `force / m + g0` over `dt0`, that was left
+/// pending (see [`crate::world::World::step_deferring_kick`]): the same operations as that
+/// kick made in its own pass, so the same values, with the data read once.
 pub fn verlet_kick_drift_run(
     r: VerletRun,
     x_ref: &[Vector],
     g: Vector,
     dt: Real,
     limit2: Real,
+    before: Option<(Vector, Real)>,
 ) -> DriftReport {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F.
-            return unsafe { kick_drift_avx512(r, x_ref, g, dt, limit2) };
+            return unsafe { kick_drift_avx512(r, x_ref, g, dt, limit2, before) };
         }
     }
-    kick_drift_body(r, x_ref, g, dt, limit2)
+    kick_drift_body(r, x_ref, g, dt, limit2, before)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -232,8 +238,9 @@ unsafe fn kick_drift_avx512(
     g: Vector,
     dt: Real,
     limit2: Real,
+    before: Option<(Vector, Real)>,
 ) -> DriftReport {
-    kick_drift_body(r, x_ref, g, dt, limit2)
+    kick_drift_body(r, x_ref, g, dt, limit2, before)
 }
 
 #[inline(always)]
@@ -243,6 +250,7 @@ fn kick_drift_body(
     g: Vector,
     dt: Real,
     limit2: Real,
+    before: Option<(Vector, Real)>,
 ) -> DriftReport {
     let m = r.x.len();
     let (v, rot, om) = (&mut r.v[..m], &mut r.rot[..m], &mut r.omega[..m]);
@@ -254,18 +262,36 @@ fn kick_drift_body(
         &x_ref[..m],
     );
     let x = r.x;
-    for k in 0..m {
-        let acc = f[k] * im[k] + g;
-        let alpha = t[k] * ii[k];
-        verlet_kick_drift(
-            &mut x[k],
-            &mut v[k],
-            &mut rot[k],
-            &mut om[k],
-            acc,
-            alpha,
-            dt,
-        );
+    // Two loops, so that neither branches inside.
+    if let Some((g0, dt0)) = before {
+        for k in 0..m {
+            verlet_kick(&mut v[k], &mut om[k], f[k] * im[k] + g0, t[k] * ii[k], dt0);
+            let acc = f[k] * im[k] + g;
+            let alpha = t[k] * ii[k];
+            verlet_kick_drift(
+                &mut x[k],
+                &mut v[k],
+                &mut rot[k],
+                &mut om[k],
+                acc,
+                alpha,
+                dt,
+            );
+        }
+    } else {
+        for k in 0..m {
+            let acc = f[k] * im[k] + g;
+            let alpha = t[k] * ii[k];
+            verlet_kick_drift(
+                &mut x[k],
+                &mut v[k],
+                &mut rot[k],
+                &mut om[k],
+                acc,
+                alpha,
+                dt,
+            );
+        }
     }
     drift_report(x, xr, limit2)
 }
@@ -430,7 +456,12 @@ mod tests {
             let (rot0, om0, t) = (angs(&mut rnd), angs(&mut rnd), angs(&mut rnd));
             let im: Vec<Real> = (0..m).map(|_| 1.0 + rnd()).collect();
             let ii: Vec<Real> = (0..m).map(|_| 1.0 + rnd()).collect();
-            for limit2 in [0.0, 0.3, 10.0] {
+            // Without and with a half-kick due from a step with another dt and gravity.
+            let due = [None, Some((Vector::new(0.3, 9.0), 0.8 * dt))];
+            for (limit2, before) in [0.0, 0.3, 10.0]
+                .into_iter()
+                .flat_map(|l| due.map(|d| (l, d)))
+            {
                 let (mut x, mut v, mut rot, mut om) =
                     (x0.clone(), v0.clone(), rot0.clone(), om0.clone());
                 let rep = verlet_kick_drift_run(
@@ -448,11 +479,15 @@ mod tests {
                     g,
                     dt,
                     limit2,
+                    before,
                 );
                 let mut moved = false;
                 let mut lowest = Real::INFINITY;
                 for k in 0..m {
                     let (mut a, mut b, mut c, mut d) = (x0[k], v0[k], rot0[k], om0[k]);
+                    if let Some((g0, dt0)) = before {
+                        verlet_kick(&mut b, &mut d, f[k] * im[k] + g0, t[k] * ii[k], dt0);
+                    }
                     verlet_kick_drift(
                         &mut a,
                         &mut b,
@@ -470,7 +505,11 @@ mod tests {
                     moved |= (a - x_ref[k]).norm_squared() > limit2;
                     lowest = lowest.min(a.y);
                 }
-                assert_eq!(rep, DriftReport { moved, lowest }, "m {m}, limit2 {limit2}");
+                assert_eq!(
+                    rep,
+                    DriftReport { moved, lowest },
+                    "m {m}, limit2 {limit2}, {before:?}"
+                );
             }
         }
     }

@@ -148,6 +148,21 @@ pub struct World {
     two_step_started: bool,
     /// Per span, whether a particle moved more than half the skin.
     span_flags: Vec<bool>,
+    /// The last step's second half-kick, when it was left to the next kick-drift
+    /// ([`World::step_deferring_kick`]).
+    pending_kick: Option<PendingKick>,
+}
+
+/// A velocity-Verlet step's second half-kick, v += (F / m + g) dt / 2, left for the next step's
+/// kick-drift to take in its own pass over the particles ([`World::step_deferring_kick`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PendingKick {
+    /// The particles of that step: the slots `0..n` (particles added since have no kick due).
+    n: usize,
+    /// Its time step (s).
+    dt: Real,
+    /// Its gravity (m/s^2).
+    gravity: Vector,
 }
 
 impl World {
@@ -191,6 +206,7 @@ impl World {
             forces_valid: false,
             two_step_started: false,
             span_flags: Vec::new(),
+            pending_kick: None,
         }
     }
 
@@ -231,6 +247,8 @@ impl World {
     /// Compacts removed particles away and rebuilds the neighbour list. Returns how many
     /// particles were removed.
     pub fn rebuild(&mut self) -> usize {
+        // The build reorders the particles: a half-kick still due is made first.
+        self.complete_kick();
         self.nl.save_history(&self.particles);
         let removed = self.particles.compact();
         self.team
@@ -307,26 +325,83 @@ impl World {
     /// Advances the world by one time step `dt`. Returns the number of particles removed by
     /// compaction during this step.
     pub fn step(&mut self) -> usize {
+        self.step_with(false)
+    }
+
+    /// [`World::step`], except that with velocity Verlet the step's second half-kick
+    /// v += (F / m + g) dt / 2 is left due, and the next step's kick-drift makes it in the same
+    /// pass as its own half-kick and drift: the same operations in the same order, so the run
+    /// is bitwise the one of [`World::step`], with one pass over the particles fewer per step
+    /// (the kick of the particle loop, about 3 % of a step of the reference scene).
+    ///
+    /// Until the next step the velocities are then the half-step ones (positions, forces and
+    /// everything else are final): call it only when nothing reads or changes velocities before
+    /// the next step, or call [`World::complete_kick`] first. [`World::export`] and
+    /// [`World::rebuild`] make a due kick themselves; a particle added meanwhile has none.
+    pub fn step_deferring_kick(&mut self) -> usize {
+        self.step_with(true)
+    }
+
+    /// Makes a half-kick left due by [`World::step_deferring_kick`] (on the team): the
+    /// velocities are then those at the end of the last step, as after [`World::step`].
+    pub fn complete_kick(&mut self) {
+        let Some(k) = self.pending_kick.take() else {
+            return;
+        };
+        let n = k.n.min(self.particles.len());
+        let p = &mut self.particles;
+        let (v, om) = (SharedMut::new(&mut p.vel), SharedMut::new(&mut p.omega));
+        let (x, rot) = (SharedMut::new(&mut p.pos), SharedMut::new(&mut p.rot));
+        let (f, t, im, ii) = (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
+        self.team.for_each_span(n, |_, r| {
+            // SAFETY: spans are disjoint.
+            let run = unsafe {
+                VerletRun {
+                    x: x.range(r.clone()),
+                    v: v.range(r.clone()),
+                    rot: rot.range(r.clone()),
+                    omega: om.range(r.clone()),
+                    force: &f[r.clone()],
+                    torque: &t[r.clone()],
+                    inv_mass: &im[r.clone()],
+                    inv_inertia: &ii[r],
+                }
+            };
+            integrator::verlet_kick_run(run, k.gravity, k.dt);
+        });
+    }
+
+    /// Whether the last step left its second half-kick due ([`World::step_deferring_kick`]):
+    /// the velocities are then the half-step ones.
+    pub fn kick_pending(&self) -> bool {
+        self.pending_kick.is_some()
+    }
+
+    fn step_with(&mut self, defer_kick: bool) -> usize {
         let mut removed = 0;
         if self.integrator.is_verlet() {
             if !self.forces_valid {
                 removed += self.rebuild();
-                self.evaluate_forces(false);
+                self.evaluate_forces(false, false);
             }
             self.kick_drift();
+        } else {
+            self.complete_kick();
         }
         if self.needs_rebuild {
             removed += self.rebuild();
         }
-        self.evaluate_forces(true);
+        self.evaluate_forces(true, defer_kick);
         self.time += self.dt;
         self.steps += 1;
         removed
     }
 
-    /// Verlet first half over all particles, flagging a rebuild when one moved too far.
+    /// Verlet first half over all particles, flagging a rebuild when one moved too far; makes
+    /// the last step's second half-kick first where it was left due.
     pub fn kick_drift(&mut self) {
         let n = self.particles.len();
+        let due = self.pending_kick.take();
         self.span_flags.resize(self.team.size(), false);
         let dt = self.dt;
         let g = self.gravity;
@@ -358,23 +433,43 @@ impl World {
                     om.range(r.clone()),
                 )
             };
-            let rep = integrator::verlet_kick_drift_run(
-                VerletRun {
-                    x,
-                    v,
-                    rot,
-                    omega: om,
-                    force: &f[r.clone()],
-                    torque: &t[r.clone()],
-                    inv_mass: &im[r.clone()],
-                    inv_inertia: &ii[r.clone()],
-                },
-                &xb[r],
-                g,
-                dt,
-                half_skin2,
-            );
-            let (moved, lowest) = (rep.moved, rep.lowest);
+            // The slots with a half-kick due come first (particles added since come after).
+            let cut = due.map_or(0, |k| k.n.clamp(r.start, r.end) - r.start);
+            let before = due.map(|k| (k.gravity, k.dt));
+            let (xa, xz) = x.split_at_mut(cut);
+            let (va, vz) = v.split_at_mut(cut);
+            let (ra, rz) = rot.split_at_mut(cut);
+            let (oa, oz) = om.split_at_mut(cut);
+            let (i0, ic) = (r.start, r.start + cut);
+            let mut lowest = Real::INFINITY;
+            let mut moved = false;
+            for (x, v, rot, om, s, before) in [
+                (xa, va, ra, oa, i0..ic, before),
+                (xz, vz, rz, oz, ic..r.end, None),
+            ] {
+                if s.is_empty() {
+                    continue;
+                }
+                let rep = integrator::verlet_kick_drift_run(
+                    VerletRun {
+                        x,
+                        v,
+                        rot,
+                        omega: om,
+                        force: &f[s.clone()],
+                        torque: &t[s.clone()],
+                        inv_mass: &im[s.clone()],
+                        inv_inertia: &ii[s.clone()],
+                    },
+                    &xb[s],
+                    g,
+                    dt,
+                    half_skin2,
+                    before,
+                );
+                moved |= rep.moved;
+                lowest = lowest.min(rep.lowest);
+            }
             unsafe {
                 flags.range(c..c + 1)[0] = moved;
                 low.range(c..c + 1)[0] = lowest;
@@ -388,9 +483,10 @@ impl World {
 
     /// Pair loop, then the particle loop (gather, walls, gravity, integrator update when
     /// `update` is set).
-    fn evaluate_forces(&mut self, update: bool) {
+    /// `defer_kick`: see [`World::step_deferring_kick`].
+    fn evaluate_forces(&mut self, update: bool, defer_kick: bool) {
         self.pair_forces();
-        self.particle_loop(update);
+        self.particle_passes(true, update, defer_kick);
         self.forces_valid = true;
     }
 
@@ -506,19 +602,23 @@ impl World {
 
     /// Gathers forces per particle, adds walls and gravity, and updates the state.
     pub fn particle_loop(&mut self, update: bool) {
-        self.particle_passes(true, update);
+        self.particle_passes(true, update, false);
     }
 
     /// The particle loop's wall contacts alone (eq. 11-17), for the kernel benchmark: the wall
     /// forces are added to the forces of the last particle loop (which this leaves changed).
     pub fn wall_contact_pass(&mut self) {
-        self.particle_passes(false, false);
+        self.particle_passes(false, false, false);
     }
 
     /// The particle loop: the pair sums when `sums` (else the forces are left as they are),
-    /// the wall contacts, and the integrator's update when `update`.
-    fn particle_passes(&mut self, sums: bool, update: bool) {
+    /// the wall contacts, and the integrator's update when `update` (velocity Verlet's
+    /// half-kick left due with `defer_kick`).
+    fn particle_passes(&mut self, sums: bool, update: bool, defer_kick: bool) {
         let n = self.particles.len();
+        // (A kick still due would be lost under the new forces.)
+        self.complete_kick();
+        let kick = update && self.integrator.is_verlet() && !defer_kick;
         if self.wall_mask.len() != n {
             self.update_wall_mask();
         }
@@ -636,7 +736,7 @@ impl World {
                     // when the mask was made.)
                 }
                 // Pass 3: gravity and the integrator's update.
-                if update && integ.is_verlet() {
+                if kick {
                     integrator::verlet_kick_run(
                         VerletRun {
                             x: &mut x[ka..ke],
@@ -651,7 +751,7 @@ impl World {
                         g,
                         dt,
                     );
-                } else if update {
+                } else if update && !integ.is_verlet() {
                     for k in ka..ke {
                         let i = i0 + k;
                         let acc = fo[k] * im[i] + g;
@@ -680,6 +780,9 @@ impl World {
             unsafe { low.range(c..c + 1)[0] = lowest };
             unsafe { flags.range(c..c + 1)[0] = moved };
         });
+        if update && integ.is_verlet() && defer_kick {
+            self.pending_kick = Some(PendingKick { n, dt, gravity: g });
+        }
         if update && integ.two_step() {
             self.gather_lowest();
             self.two_step_started = true;
@@ -794,8 +897,28 @@ impl World {
 
     /// Everything needed to continue this world bitwise (see [`crate::driver::SavedState`]).
     pub fn export(&self) -> WorldState {
+        let mut particles = self.particles.clone();
+        if let Some(k) = self.pending_kick {
+            // The state as after `World::step`: the kick due, made as `complete_kick` makes it.
+            let n = k.n.min(particles.len());
+            let p = &mut particles;
+            integrator::verlet_kick_run(
+                VerletRun {
+                    x: &mut p.pos[..n],
+                    v: &mut p.vel[..n],
+                    rot: &mut p.rot[..n],
+                    omega: &mut p.omega[..n],
+                    force: &p.force[..n],
+                    torque: &p.torque[..n],
+                    inv_mass: &p.inv_mass[..n],
+                    inv_inertia: &p.inv_inertia[..n],
+                },
+                k.gravity,
+                k.dt,
+            );
+        }
         WorldState {
-            particles: self.particles.clone(),
+            particles,
             walls_active: self.walls.list.iter().map(|w| w.active).collect(),
             nl: self.nl.export(),
             pp: self.pp,
@@ -845,6 +968,7 @@ impl World {
         self.two_step_started = s.two_step_started;
         self.lowest_y = Real::NEG_INFINITY;
         self.pairs_prepared_for = None;
+        self.pending_kick = None;
         let n = self.particles.len();
         self.span_flags.resize(self.team.size(), false);
         if self.record_wall_forces {
@@ -1081,6 +1205,64 @@ mod tests {
         );
         w.parallel_min_particles = 0;
         w
+    }
+
+    /// Leaving each step's second half-kick to the next kick-drift changes nothing: bit for bit
+    /// the run of plain steps, through rebuilds, a change of dt and of gravity, a removal, an
+    /// added particle (which has no kick due) and on two threads; while a kick is due the
+    /// velocities are the half-step ones, and `complete_kick` makes them the final ones.
+    #[test]
+    fn deferred_kicks_give_the_plain_run_bit_for_bit() {
+        let run = |defer: bool, threads: usize| -> String {
+            let mut w = pile_world();
+            w.set_threads(threads);
+            for s in 0..400 {
+                match s {
+                    100 => w.dt *= 0.8,
+                    150 => w.gravity = Vector::new(1.0, -9.0),
+                    200 => w.remove_particle(17),
+                    250 => {
+                        w.particles.push(
+                            &crate::particles::ParticleInit {
+                                radius: 0.003,
+                                pos: Vector::new(0.1, 0.4),
+                                vel: Vector::new(0.5, -1.0),
+                                omega: 3.0,
+                                class: 0,
+                            },
+                            1033.0,
+                            crate::particles::MassModel::Sphere,
+                        );
+                        w.mark_changed();
+                    }
+                    _ => {}
+                }
+                if defer && s % 7 != 3 {
+                    w.step_deferring_kick();
+                } else {
+                    w.step();
+                }
+            }
+            assert!(w.nl.builds > 3, "{} builds", w.nl.builds);
+            serde_json::to_string(&w.export()).expect("a state")
+        };
+        let plain = run(false, 1);
+        assert!(run(true, 1) == plain, "deferred kicks, one thread");
+        assert!(run(true, 2) == plain, "deferred kicks, two threads");
+        // A kick due: half-step velocities until it is made.
+        let mut a = pile_world();
+        for _ in 0..5 {
+            a.step();
+        }
+        let mut b = a.clone();
+        a.step();
+        b.step_deferring_kick();
+        assert!(b.kick_pending() && !a.kick_pending());
+        assert!(a.particles.vel != b.particles.vel);
+        assert!(a.particles.pos == b.particles.pos && a.particles.force == b.particles.force);
+        b.complete_kick();
+        assert!(!b.kick_pending());
+        assert!(a.particles.vel == b.particles.vel && a.particles.omega == b.particles.omega);
     }
 
     /// The list as stored (per part of the pair loop, its near pairs, then its far ones) gives
