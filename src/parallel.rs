@@ -129,6 +129,19 @@ impl Team {
     /// when all are done. If the team is already busy (another caller), runs every part on the
     /// caller in turn.
     pub fn run(&self, f: &(dyn Fn(usize) + Sync)) {
+        if !self.run_concurrent(f) {
+            for t in 0..self.size {
+                f(t);
+            }
+        }
+    }
+
+    /// Runs `f(thread)` once on every thread of the team at the same time and returns true when
+    /// all are done, or runs nothing and returns false where that cannot be had: a team of one,
+    /// a serial team ([`Team::set_serial`]), or one busy with another caller. For jobs whose
+    /// threads wait on each other (which [`Team::run`]'s fallback, the parts in turn on the
+    /// caller, would deadlock).
+    pub fn run_concurrent(&self, f: &(dyn Fn(usize) + Sync)) -> bool {
         let s = &*self.shared;
         if self.size == 1
             || s.serial.load(Ordering::Relaxed)
@@ -136,10 +149,7 @@ impl Team {
                 .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
                 .is_err()
         {
-            for t in 0..self.size {
-                f(t);
-            }
-            return;
+            return false;
         }
         // SAFETY: the lifetime is erased only for the duration of this call: we wait below
         // until every helper has finished with the job before returning (also on panic).
@@ -179,6 +189,7 @@ impl Team {
         if helper_panicked {
             panic!("a team thread panicked in a parallel loop");
         }
+        true
     }
 
     /// Runs `f(chunk, range)` on the consecutive chunks of `0..n` ([`CHUNK`] elements each).
@@ -205,13 +216,23 @@ impl Team {
     where
         F: Fn(usize, Range<usize>) + Sync,
     {
-        let (c, size) = (chunk_count(n), self.size);
-        let span = |t: usize| (t * c / size * CHUNK).min(n)..((t + 1) * c / size * CHUNK).min(n);
-        if size == 1 {
+        if self.size == 1 {
             f(0, 0..n);
             return;
         }
-        self.run(&|t| f(t, span(t)));
+        self.run(&|t| f(t, self.span(t, n)));
+    }
+
+    /// The slots thread `t` takes in [`Team::for_each_span`] of `n` elements (its chunks of
+    /// [`Team::for_each_chunk`], as one range).
+    pub fn span(&self, t: usize, n: usize) -> Range<usize> {
+        let (c, size) = (chunk_count(n), self.size);
+        (t * c / size * CHUNK).min(n)..((t + 1) * c / size * CHUNK).min(n)
+    }
+
+    /// The indices thread `t` takes in [`Team::for_each_index`] of `count` indices.
+    pub fn share(&self, t: usize, count: usize) -> Range<usize> {
+        t * count / self.size..(t + 1) * count / self.size
     }
 
     /// Runs `f(index)` for every index in `0..count`; thread `t` of `T` takes the indices
@@ -291,11 +312,18 @@ fn helper(s: Arc<Shared>, h: usize) {
 /// Safety contract: the ranges passed to [`SharedMut::range`] by concurrently running chunks
 /// must be disjoint, and the slice must outlive the loop. `for_each_chunk` guarantees disjoint
 /// chunk ranges.
-#[derive(Clone, Copy)]
 pub struct SharedMut<T> {
     ptr: *mut T,
     len: usize,
 }
+
+// (Not derived: a raw view is copied whatever `T` is.)
+impl<T> Clone for SharedMut<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for SharedMut<T> {}
 
 unsafe impl<T: Send> Send for SharedMut<T> {}
 unsafe impl<T: Send> Sync for SharedMut<T> {}
@@ -318,6 +346,35 @@ impl<T> SharedMut<T> {
     pub unsafe fn range(&self, r: Range<usize>) -> &mut [T] {
         assert!(r.start <= r.end && r.end <= self.len);
         std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start)
+    }
+
+    /// The sub-slice `r`, to read.
+    ///
+    /// # Safety
+    /// Nothing may write to `r` while the slice lives.
+    #[inline(always)]
+    pub unsafe fn get(&self, r: Range<usize>) -> &[T] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        std::slice::from_raw_parts(self.ptr.add(r.start), r.end - r.start)
+    }
+
+    /// The whole slice, to read.
+    ///
+    /// # Safety
+    /// Nothing may write to it while the slice lives.
+    #[inline(always)]
+    pub unsafe fn all(&self) -> &[T] {
+        std::slice::from_raw_parts(self.ptr, self.len)
+    }
+
+    /// Its length.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether it is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
     }
 }
 

@@ -18,12 +18,13 @@ use crate::grid::NeighbourList;
 use crate::integrator::{self, Integrator, TwoStep, VerletRun};
 use crate::math::{
     ang_cross, ang_zero, tangent_norm_squared, tangent_torque, tangent_zero, AngVector, Real,
-    Vector,
+    Tangent, Vector,
 };
 use crate::pair_kernel::{self, PairInput, PairOutput, PairSum, PAIR_PARTS};
 use crate::parallel::{SharedMut, Team};
 use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
+use std::ops::Range;
 use std::sync::Arc;
 
 /// Fixed parts of the guard's scans ([`World::max_overlap_ratio`], [`World::elastic_energy`]):
@@ -401,75 +402,14 @@ impl World {
     /// the last step's second half-kick first where it was left due.
     pub fn kick_drift(&mut self) {
         let n = self.particles.len();
-        let due = self.pending_kick.take();
         self.span_flags.resize(self.team.size(), false);
-        let dt = self.dt;
-        let g = self.gravity;
-        let half_skin2 = (0.5 * self.nl.skin).powi(2);
-        let p = &mut self.particles;
-        let (x, v, rot, om) = (
-            SharedMut::new(&mut p.pos),
-            SharedMut::new(&mut p.vel),
-            SharedMut::new(&mut p.rot),
-            SharedMut::new(&mut p.omega),
-        );
         self.span_low.resize(self.team.size(), 0.0);
+        let d = self.drift_view();
         let flags = SharedMut::new(&mut self.span_flags);
         let low = SharedMut::new(&mut self.span_low);
-        let (f, t, im, ii, xb) = (
-            &p.force,
-            &p.torque,
-            &p.inv_mass,
-            &p.inv_inertia,
-            &p.pos_at_build,
-        );
         self.team.for_each_span(n, |c, r| {
             // SAFETY: spans are disjoint; flag c belongs to span c alone.
-            let (x, v, rot, om) = unsafe {
-                (
-                    x.range(r.clone()),
-                    v.range(r.clone()),
-                    rot.range(r.clone()),
-                    om.range(r.clone()),
-                )
-            };
-            // The slots with a half-kick due come first (particles added since come after).
-            let cut = due.map_or(0, |k| k.n.clamp(r.start, r.end) - r.start);
-            let before = due.map(|k| (k.gravity, k.dt));
-            let (xa, xz) = x.split_at_mut(cut);
-            let (va, vz) = v.split_at_mut(cut);
-            let (ra, rz) = rot.split_at_mut(cut);
-            let (oa, oz) = om.split_at_mut(cut);
-            let (i0, ic) = (r.start, r.start + cut);
-            let mut lowest = Real::INFINITY;
-            let mut moved = false;
-            for (x, v, rot, om, s, before) in [
-                (xa, va, ra, oa, i0..ic, before),
-                (xz, vz, rz, oz, ic..r.end, None),
-            ] {
-                if s.is_empty() {
-                    continue;
-                }
-                let rep = integrator::verlet_kick_drift_run(
-                    VerletRun {
-                        x,
-                        v,
-                        rot,
-                        omega: om,
-                        force: &f[s.clone()],
-                        torque: &t[s.clone()],
-                        inv_mass: &im[s.clone()],
-                        inv_inertia: &ii[s.clone()],
-                    },
-                    &xb[s],
-                    g,
-                    dt,
-                    half_skin2,
-                    before,
-                );
-                moved |= rep.moved;
-                lowest = lowest.min(rep.lowest);
-            }
+            let (moved, lowest) = unsafe { d.run(r) };
             unsafe {
                 flags.range(c..c + 1)[0] = moved;
                 low.range(c..c + 1)[0] = lowest;
@@ -479,6 +419,27 @@ impl World {
             self.needs_rebuild = true;
         }
         self.gather_lowest();
+    }
+
+    /// The kick-drift's view of the particles, taking the half-kick due (if any).
+    fn drift_view(&mut self) -> DriftView {
+        let due = self.pending_kick.take();
+        let p = &mut self.particles;
+        DriftView {
+            x: SharedMut::new(&mut p.pos),
+            v: SharedMut::new(&mut p.vel),
+            rot: SharedMut::new(&mut p.rot),
+            om: SharedMut::new(&mut p.omega),
+            f: SharedMut::new(&mut p.force),
+            t: SharedMut::new(&mut p.torque),
+            im: SharedMut::new(&mut p.inv_mass),
+            ii: SharedMut::new(&mut p.inv_inertia),
+            xb: SharedMut::new(&mut p.pos_at_build),
+            due,
+            g: self.gravity,
+            dt: self.dt,
+            half_skin2: (0.5 * self.nl.skin).powi(2),
+        }
     }
 
     /// Pair loop, then the particle loop (gather, walls, gravity, integrator update when
@@ -543,61 +504,47 @@ impl World {
     /// order. The cut depends only on the list, so the sums are bitwise the same on any number
     /// of threads, and no thread waits on another's particles.
     pub fn pair_forces(&mut self) {
+        self.prepare_pair_outputs();
+        let pv = self.pair_view();
+        self.team.for_each_index(PAIR_PARTS, |q| {
+            // SAFETY: parts write disjoint ranges; nothing writes the inputs meanwhile.
+            unsafe { pv.part(q) }
+        });
+    }
+
+    /// Before the pair loop: the per-list preparation and the outputs' sizes.
+    fn prepare_pair_outputs(&mut self) {
         self.prepare_pairs();
         let m = self.nl.len();
-        let n = self.particles.len();
         if self.record_pair_forces && self.nl.force.len() != m {
             self.nl.force.clear();
             self.nl.force.resize(m, Vector::zeros());
         }
-        self.acc.resize(PAIR_PARTS * n, PairSum::zero());
-        let p = &self.particles;
-        let kernel = pair_kernel::for_this_cpu();
-        let input = PairInput {
+        self.acc
+            .resize(PAIR_PARTS * self.particles.len(), PairSum::zero());
+    }
+
+    /// The pair loop's view (after [`World::prepare_pair_outputs`]).
+    fn pair_view(&mut self) -> PairView {
+        let p = &mut self.particles;
+        PairView {
+            kernel: pair_kernel::for_this_cpu(),
             law: self.pp,
             dt: self.dt,
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            radius: &p.radius,
-        };
-        let (first, second, pair_eta) = (&self.nl.first, &self.nl.second, &self.pair_eta);
-        let part_slots = &self.part_slots;
-        let part_near = self.nl.part_near();
-        let record = self.record_pair_forces;
-        let spring = SharedMut::new(&mut self.nl.spring);
-        let force = SharedMut::new(&mut self.nl.force);
-        let acc_s = SharedMut::new(&mut self.acc);
-        self.team.for_each_index(PAIR_PARTS, |q| {
-            let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
-            let slots = part_slots[q].clone();
-            let acc = q * n + slots.start..q * n + slots.end;
-            // SAFETY: parts cover disjoint pair ranges and disjoint accumulator ranges.
-            let out = unsafe {
-                PairOutput {
-                    spring: spring.range(r.clone()),
-                    force: record.then(|| force.range(r.clone())),
-                    acc: acc_s.range(acc),
-                    slot0: slots.start,
-                }
-            };
-            // Zero bytes are the zero record (+0.0 everywhere); this is a plain memset, where
-            // the fill of 32-byte records was a loop of 16-byte stores (4 % of a step).
-            // SAFETY: `out.acc` is this part's own range of initialised records.
-            unsafe { std::ptr::write_bytes(out.acc.as_mut_ptr(), 0, out.acc.len()) };
-            // SAFETY: the slots were checked when the list was built (`prepare_pairs`) and
-            // lie in this part's band (`part_slots`); the kernel matches this CPU.
-            unsafe {
-                kernel(
-                    &input,
-                    &first[r.clone()],
-                    &second[r.clone()],
-                    &pair_eta[r],
-                    out,
-                    part_near[q],
-                )
-            };
-        });
+            pos: SharedMut::new(&mut p.pos),
+            vel: SharedMut::new(&mut p.vel),
+            omega: SharedMut::new(&mut p.omega),
+            radius: SharedMut::new(&mut p.radius),
+            first: SharedMut::new(&mut self.nl.first),
+            second: SharedMut::new(&mut self.nl.second),
+            eta: SharedMut::new(&mut self.pair_eta),
+            spring: SharedMut::new(&mut self.nl.spring),
+            force: SharedMut::new(&mut self.nl.force),
+            acc: SharedMut::new(&mut self.acc),
+            part_slots: SharedMut::new(&mut self.part_slots),
+            part_near: self.nl.part_near(),
+            record: self.record_pair_forces,
+        }
     }
 
     /// Gathers forces per particle, adds walls and gravity, and updates the state.
@@ -618,19 +565,29 @@ impl World {
         let n = self.particles.len();
         // (A kick still due would be lost under the new forces.)
         self.complete_kick();
-        let kick = update && self.integrator.is_verlet() && !defer_kick;
+        self.prepare_particle_loop();
+        let u = self.update_view(sums, update, defer_kick);
+        let integ = u.integ;
+        let flags = SharedMut::new(&mut self.span_flags);
+        let low = SharedMut::new(&mut self.span_low);
+        self.team.for_each_span(n, |c, r| {
+            // SAFETY: spans are disjoint; each touches only its own slots (and entry c).
+            let (moved, lowest) = unsafe { u.run(r) };
+            unsafe { low.range(c..c + 1)[0] = lowest };
+            unsafe { flags.range(c..c + 1)[0] = moved };
+        });
+        self.finish_particle_loop(update, integ, defer_kick);
+    }
+
+    /// Before the particle loop: the buffers it needs, sized for the particles.
+    fn prepare_particle_loop(&mut self) {
+        let n = self.particles.len();
         if self.wall_mask.len() != n {
             self.update_wall_mask();
         }
         self.span_flags.resize(self.team.size(), false);
-        let dt = self.dt;
-        let g = self.gravity;
-        let law = self.pw;
-        let integ = self.integrator;
-        let first_two_step = !self.two_step_started;
-        let half_skin2 = (0.5 * self.nl.skin).powi(2);
-        let record = self.record_wall_forces;
-        if record && self.wall_forces.len() != n {
+        self.span_low.resize(self.team.size(), 0.0);
+        if self.record_wall_forces && self.wall_forces.len() != n {
             self.wall_forces
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
         }
@@ -642,146 +599,16 @@ impl World {
         if self.part_slots.len() != PAIR_PARTS || self.part_slots.iter().any(|r| r.end > n) {
             self.part_slots = vec![0..0; PAIR_PARTS];
         }
-        let acc = &self.acc;
-        let part_slots = &self.part_slots;
-        let walls = &self.walls.list;
-        let (wall_mask, wall_candidates) = (&self.wall_mask, &self.wall_candidates);
-        let p = &mut self.particles;
-        let (radius, mass, im, ii, xb) = (
-            &p.radius,
-            &p.mass,
-            &p.inv_mass,
-            &p.inv_inertia,
-            &p.pos_at_build,
-        );
-        let x = SharedMut::new(&mut p.pos);
-        let v = SharedMut::new(&mut p.vel);
-        let rot = SharedMut::new(&mut p.rot);
-        let om = SharedMut::new(&mut p.omega);
-        let px = SharedMut::new(&mut p.prev_pos);
-        let pv = SharedMut::new(&mut p.prev_vel);
-        let prot = SharedMut::new(&mut p.prev_rot);
-        let pom = SharedMut::new(&mut p.prev_omega);
-        let fo = SharedMut::new(&mut p.force);
-        let to = SharedMut::new(&mut p.torque);
-        let ws = SharedMut::new(&mut p.wall_springs);
-        let wf = SharedMut::new(&mut self.wall_forces);
-        self.span_low.resize(self.team.size(), 0.0);
-        let flags = SharedMut::new(&mut self.span_flags);
-        let low = SharedMut::new(&mut self.span_low);
-        self.team.for_each_span(n, |c, r| {
-            // SAFETY: spans are disjoint; each span touches only slots in its range.
-            let (x, v, rot, om, px, pv, prot, pom, fo, to, ws) = unsafe {
-                (
-                    x.range(r.clone()),
-                    v.range(r.clone()),
-                    rot.range(r.clone()),
-                    om.range(r.clone()),
-                    px.range(r.clone()),
-                    pv.range(r.clone()),
-                    prot.range(r.clone()),
-                    pom.range(r.clone()),
-                    fo.range(r.clone()),
-                    to.range(r.clone()),
-                    ws.range(r.clone()),
-                )
-            };
-            let mut wf = if record {
-                Some(unsafe { wf.range(r.clone()) })
-            } else {
-                None
-            };
-            let i0 = r.start;
-            let mut moved = false;
-            let mut lowest = Real::INFINITY;
-            // The span's wall candidates (in slot order: a sub-slice).
-            let mut cand = &wall_candidates[wall_candidates
-                .partition_point(|&i| (i as usize) < r.start)
-                ..wall_candidates.partition_point(|&i| (i as usize) < r.end)];
-            // Block by block, so that a block's sums are still in the core's first-level cache
-            // when its walls and update read them.
-            for a in r.clone().step_by(UPDATE_BLOCK) {
-                let e = (a + UPDATE_BLOCK).min(r.end);
-                let (ka, ke) = (a - i0, e - i0);
-                // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
-                if sums {
-                    sum_bands(acc, n, part_slots, a..e, &mut fo[ka..ke], &mut to[ka..ke]);
-                }
-                // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
-                let here = cand.partition_point(|&i| (i as usize) < e);
-                let (block_cand, rest) = cand.split_at(here);
-                cand = rest;
-                for &i in block_cand {
-                    let (i, k) = (i as usize, i as usize - i0);
-                    let mask = wall_mask[i];
-                    if mask != 0 {
-                        let (fw, tw) = wall_contacts(
-                            walls,
-                            mask,
-                            &law,
-                            &x[k],
-                            &v[k],
-                            om[k],
-                            radius[i],
-                            mass[i],
-                            &mut ws[k],
-                            dt,
-                            integ,
-                            wf.as_mut().map(|wf| &mut wf[k]),
-                        );
-                        fo[k] += fw;
-                        to[k] += tw;
-                    }
-                    // (A particle with an empty mask had its wall springs and forces cleared
-                    // when the mask was made.)
-                }
-                // Pass 3: gravity and the integrator's update.
-                if kick {
-                    integrator::verlet_kick_run(
-                        VerletRun {
-                            x: &mut x[ka..ke],
-                            v: &mut v[ka..ke],
-                            rot: &mut rot[ka..ke],
-                            omega: &mut om[ka..ke],
-                            force: &fo[ka..ke],
-                            torque: &to[ka..ke],
-                            inv_mass: &im[a..e],
-                            inv_inertia: &ii[a..e],
-                        },
-                        g,
-                        dt,
-                    );
-                } else if update && !integ.is_verlet() {
-                    for k in ka..ke {
-                        let i = i0 + k;
-                        let acc = fo[k] * im[i] + g;
-                        let alpha = to[k] * ii[i];
-                        integ.two_step_update(
-                            TwoStep {
-                                x: &mut x[k],
-                                v: &mut v[k],
-                                rot: &mut rot[k],
-                                omega: &mut om[k],
-                                px: &mut px[k],
-                                pv: &mut pv[k],
-                                prot: &mut prot[k],
-                                pomega: &mut pom[k],
-                            },
-                            acc,
-                            alpha,
-                            dt,
-                            first_two_step,
-                        );
-                        moved |= (x[k] - xb[i]).norm_squared() > half_skin2;
-                        lowest = lowest.min(x[k].y);
-                    }
-                }
-            }
-            unsafe { low.range(c..c + 1)[0] = lowest };
-            unsafe { flags.range(c..c + 1)[0] = moved };
-        });
+    }
+
+    /// After the particle loop: the kick left due, and the two-step schemes' moves.
+    fn finish_particle_loop(&mut self, update: bool, integ: Integrator, defer_kick: bool) {
         if update && integ.is_verlet() && defer_kick {
-            self.pending_kick = Some(PendingKick { n, dt, gravity: g });
+            self.pending_kick = Some(PendingKick {
+                n: self.particles.len(),
+                dt: self.dt,
+                gravity: self.gravity,
+            });
         }
         if update && integ.two_step() {
             self.gather_lowest();
@@ -789,6 +616,46 @@ impl World {
             if self.span_flags[..self.team.size()].iter().any(|&m| m) {
                 self.needs_rebuild = true;
             }
+        }
+    }
+
+    /// The particle loop's view (after [`World::prepare_particle_loop`]).
+    fn update_view(&mut self, sums: bool, update: bool, defer_kick: bool) -> UpdateView {
+        let integ = self.integrator;
+        let p = &mut self.particles;
+        UpdateView {
+            x: SharedMut::new(&mut p.pos),
+            v: SharedMut::new(&mut p.vel),
+            rot: SharedMut::new(&mut p.rot),
+            om: SharedMut::new(&mut p.omega),
+            px: SharedMut::new(&mut p.prev_pos),
+            pv: SharedMut::new(&mut p.prev_vel),
+            prot: SharedMut::new(&mut p.prev_rot),
+            pom: SharedMut::new(&mut p.prev_omega),
+            fo: SharedMut::new(&mut p.force),
+            to: SharedMut::new(&mut p.torque),
+            ws: SharedMut::new(&mut p.wall_springs),
+            wf: SharedMut::new(&mut self.wall_forces),
+            radius: SharedMut::new(&mut p.radius),
+            mass: SharedMut::new(&mut p.mass),
+            im: SharedMut::new(&mut p.inv_mass),
+            ii: SharedMut::new(&mut p.inv_inertia),
+            xb: SharedMut::new(&mut p.pos_at_build),
+            acc: SharedMut::new(&mut self.acc),
+            part_slots: SharedMut::new(&mut self.part_slots),
+            walls: SharedMut::new(&mut self.walls.list),
+            wall_mask: SharedMut::new(&mut self.wall_mask),
+            wall_candidates: SharedMut::new(&mut self.wall_candidates),
+            law: self.pw,
+            integ,
+            dt: self.dt,
+            g: self.gravity,
+            first_two_step: !self.two_step_started,
+            half_skin2: (0.5 * self.nl.skin).powi(2),
+            record: self.record_wall_forces,
+            sums,
+            kick: update && integ.is_verlet() && !defer_kick,
+            two_step: update && !integ.is_verlet(),
         }
     }
 
@@ -1008,12 +875,347 @@ impl World {
     }
 }
 
+/// The kick-drift's view of the particles (the first stage of a velocity-Verlet step), for
+/// any range of slots: raw views of what it writes, the rest read only.
+#[derive(Clone, Copy)]
+struct DriftView {
+    x: SharedMut<Vector>,
+    v: SharedMut<Vector>,
+    rot: SharedMut<AngVector>,
+    om: SharedMut<AngVector>,
+    /// Forces (N) and torques (N m), read.
+    f: SharedMut<Vector>,
+    t: SharedMut<AngVector>,
+    im: SharedMut<Real>,
+    ii: SharedMut<Real>,
+    xb: SharedMut<Vector>,
+    /// The last step's second half-kick, if it was left due.
+    due: Option<PendingKick>,
+    /// Gravity (m/s^2), time step (s), half the skin squared (m^2).
+    g: Vector,
+    dt: Real,
+    half_skin2: Real,
+}
+
+impl DriftView {
+    /// Kick-drift of the slots `r` (the half-kick due first, for the slots it is due on):
+    /// whether one moved more than half the skin since the build, and the lowest height (m).
+    ///
+    /// # Safety
+    /// No other thread may touch the slots `r` of the written arrays meanwhile.
+    unsafe fn run(&self, r: Range<usize>) -> (bool, Real) {
+        let (x, v, rot, om) = (
+            self.x.range(r.clone()),
+            self.v.range(r.clone()),
+            self.rot.range(r.clone()),
+            self.om.range(r.clone()),
+        );
+        // The slots with a half-kick due come first (particles added since come after).
+        let cut = self.due.map_or(0, |k| k.n.clamp(r.start, r.end) - r.start);
+        let before = self.due.map(|k| (k.gravity, k.dt));
+        let (xa, xz) = x.split_at_mut(cut);
+        let (va, vz) = v.split_at_mut(cut);
+        let (ra, rz) = rot.split_at_mut(cut);
+        let (oa, oz) = om.split_at_mut(cut);
+        let (i0, ic) = (r.start, r.start + cut);
+        let mut lowest = Real::INFINITY;
+        let mut moved = false;
+        for (x, v, rot, om, s, before) in [
+            (xa, va, ra, oa, i0..ic, before),
+            (xz, vz, rz, oz, ic..r.end, None),
+        ] {
+            if s.is_empty() {
+                continue;
+            }
+            let rep = integrator::verlet_kick_drift_run(
+                VerletRun {
+                    x,
+                    v,
+                    rot,
+                    omega: om,
+                    force: self.f.get(s.clone()),
+                    torque: self.t.get(s.clone()),
+                    inv_mass: self.im.get(s.clone()),
+                    inv_inertia: self.ii.get(s.clone()),
+                },
+                self.xb.get(s),
+                self.g,
+                self.dt,
+                self.half_skin2,
+                before,
+            );
+            moved |= rep.moved;
+            lowest = lowest.min(rep.lowest);
+        }
+        (moved, lowest)
+    }
+}
+
+/// The pair loop's view: per part of the list ([`PAIR_PARTS`]) its pairs, its outputs, and the
+/// particles it reads.
+#[derive(Clone, Copy)]
+struct PairView {
+    kernel: pair_kernel::PairKernel,
+    law: ContactLaw,
+    dt: Real,
+    /// Positions (m), velocities (m/s), angular velocities (rad/s): read only, as raw views
+    /// because other stages of a step write them at other times.
+    pos: SharedMut<Vector>,
+    vel: SharedMut<Vector>,
+    omega: SharedMut<AngVector>,
+    radius: SharedMut<Real>,
+    first: SharedMut<u32>,
+    second: SharedMut<u32>,
+    eta: SharedMut<Real>,
+    spring: SharedMut<Tangent>,
+    force: SharedMut<Vector>,
+    acc: SharedMut<PairSum>,
+    part_slots: SharedMut<Range<usize>>,
+    part_near: [usize; PAIR_PARTS],
+    record: bool,
+}
+
+impl PairView {
+    /// Part `q` of the list: its sums zeroed, then its pairs.
+    ///
+    /// # Safety
+    /// Nothing may write the particles' positions, velocities or angular velocities meanwhile,
+    /// nor another thread this part's outputs.
+    unsafe fn part(&self, q: usize) {
+        let (m, n) = (self.first.len(), self.pos.len());
+        let (first, second, eta) = (self.first.all(), self.second.all(), self.eta.all());
+        let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
+        let slots = self.part_slots.all()[q].clone();
+        let acc = q * n + slots.start..q * n + slots.end;
+        let input = PairInput {
+            law: self.law,
+            dt: self.dt,
+            pos: self.pos.get(0..n),
+            vel: self.vel.get(0..self.vel.len()),
+            omega: self.omega.get(0..self.omega.len()),
+            radius: self.radius.all(),
+        };
+        // Parts cover disjoint pair ranges and disjoint accumulator ranges.
+        let out = PairOutput {
+            spring: self.spring.range(r.clone()),
+            force: self.record.then(|| self.force.range(r.clone())),
+            acc: self.acc.range(acc),
+            slot0: slots.start,
+        };
+        // Zero bytes are the zero record (+0.0 everywhere); this is a plain memset, where
+        // the fill of 32-byte records was a loop of 16-byte stores (4 % of a step).
+        std::ptr::write_bytes(out.acc.as_mut_ptr(), 0, out.acc.len());
+        // The slots were checked when the list was built (`prepare_pairs`) and lie in this
+        // part's band (`part_slots`); the kernel matches this CPU.
+        (self.kernel)(
+            &input,
+            &first[r.clone()],
+            &second[r.clone()],
+            &eta[r],
+            out,
+            self.part_near[q],
+        );
+    }
+}
+
+/// The particle loop's view: for any range of slots the pair sums, the wall contacts and the
+/// integrator's update.
+#[derive(Clone, Copy)]
+struct UpdateView {
+    x: SharedMut<Vector>,
+    v: SharedMut<Vector>,
+    rot: SharedMut<AngVector>,
+    om: SharedMut<AngVector>,
+    px: SharedMut<Vector>,
+    pv: SharedMut<Vector>,
+    prot: SharedMut<AngVector>,
+    pom: SharedMut<AngVector>,
+    fo: SharedMut<Vector>,
+    to: SharedMut<AngVector>,
+    ws: SharedMut<[WallSpring; MAX_WALL_CONTACTS]>,
+    wf: SharedMut<[WallForce; MAX_WALL_CONTACTS]>,
+    radius: SharedMut<Real>,
+    mass: SharedMut<Real>,
+    im: SharedMut<Real>,
+    ii: SharedMut<Real>,
+    xb: SharedMut<Vector>,
+    /// The pair parts' sums, read.
+    acc: SharedMut<PairSum>,
+    part_slots: SharedMut<Range<usize>>,
+    walls: SharedMut<crate::walls::Wall>,
+    wall_mask: SharedMut<u64>,
+    wall_candidates: SharedMut<u32>,
+    law: ContactLaw,
+    integ: Integrator,
+    /// Time step (s), gravity (m/s^2), half the skin squared (m^2).
+    dt: Real,
+    g: Vector,
+    first_two_step: bool,
+    half_skin2: Real,
+    record: bool,
+    /// Add the pair sums (else the forces are left as they are).
+    sums: bool,
+    /// Velocity Verlet's second half-kick.
+    kick: bool,
+    /// A two-step scheme's update.
+    two_step: bool,
+}
+
+impl UpdateView {
+    /// The particle loop over the slots `r`, block by block: for a two-step scheme whether one
+    /// moved more than half the skin, and the lowest height (m).
+    ///
+    /// # Safety
+    /// No other thread may touch the slots `r` meanwhile, nor write the pair sums of the parts
+    /// whose bands cover them. Positions, velocities and angular velocities are only read
+    /// unless the loop kicks or takes a two-step update (then nothing else may read them).
+    unsafe fn run(&self, r: Range<usize>) -> (bool, Real) {
+        let n = self.fo.len();
+        let (fo, to, ws) = (
+            self.fo.range(r.clone()),
+            self.to.range(r.clone()),
+            self.ws.range(r.clone()),
+        );
+        let mut wf = if self.record {
+            Some(self.wf.range(r.clone()))
+        } else {
+            None
+        };
+        let i0 = r.start;
+        let mut moved = false;
+        let mut lowest = Real::INFINITY;
+        // The range's wall candidates (in slot order: a sub-slice).
+        let wc = self.wall_candidates.all();
+        let (radius, mass, im, ii, xb) = (
+            self.radius.all(),
+            self.mass.all(),
+            self.im.all(),
+            self.ii.all(),
+            self.xb.all(),
+        );
+        let (walls, wall_mask, part_slots) = (
+            self.walls.all(),
+            self.wall_mask.all(),
+            self.part_slots.all(),
+        );
+        let mut cand = &wc[wc.partition_point(|&i| (i as usize) < r.start)
+            ..wc.partition_point(|&i| (i as usize) < r.end)];
+        // Block by block, so that a block's sums are still in the core's first-level cache
+        // when its walls and update read them.
+        for a in r.clone().step_by(UPDATE_BLOCK) {
+            let e = (a + UPDATE_BLOCK).min(r.end);
+            let (ka, ke) = (a - i0, e - i0);
+            // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
+            if self.sums {
+                sum_bands(
+                    &self.acc,
+                    n,
+                    part_slots,
+                    a..e,
+                    &mut fo[ka..ke],
+                    &mut to[ka..ke],
+                );
+            }
+            // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
+            let here = cand.partition_point(|&i| (i as usize) < e);
+            let (block_cand, rest) = cand.split_at(here);
+            cand = rest;
+            if !block_cand.is_empty() {
+                let (x, v, om) = (self.x.get(a..e), self.v.get(a..e), self.om.get(a..e));
+                for &i in block_cand {
+                    let i = i as usize;
+                    let (b, k) = (i - a, i - i0);
+                    let mask = wall_mask[i];
+                    if mask != 0 {
+                        let (fw, tw) = wall_contacts(
+                            walls,
+                            mask,
+                            &self.law,
+                            &x[b],
+                            &v[b],
+                            om[b],
+                            radius[i],
+                            mass[i],
+                            &mut ws[k],
+                            self.dt,
+                            self.integ,
+                            wf.as_mut().map(|wf| &mut wf[k]),
+                        );
+                        fo[k] += fw;
+                        to[k] += tw;
+                    }
+                    // (A particle with an empty mask had its wall springs and forces cleared
+                    // when the mask was made.)
+                }
+            }
+            // Pass 3: gravity and the integrator's update.
+            if self.kick {
+                integrator::verlet_kick_run(
+                    VerletRun {
+                        x: self.x.range(a..e),
+                        v: self.v.range(a..e),
+                        rot: self.rot.range(a..e),
+                        omega: self.om.range(a..e),
+                        force: &fo[ka..ke],
+                        torque: &to[ka..ke],
+                        inv_mass: &im[a..e],
+                        inv_inertia: &ii[a..e],
+                    },
+                    self.g,
+                    self.dt,
+                );
+            } else if self.two_step {
+                let (x, v, rot, om) = (
+                    self.x.range(a..e),
+                    self.v.range(a..e),
+                    self.rot.range(a..e),
+                    self.om.range(a..e),
+                );
+                let (px, pv, prot, pom) = (
+                    self.px.range(a..e),
+                    self.pv.range(a..e),
+                    self.prot.range(a..e),
+                    self.pom.range(a..e),
+                );
+                for b in 0..e - a {
+                    let (i, k) = (a + b, a + b - i0);
+                    let acc = fo[k] * im[i] + self.g;
+                    let alpha = to[k] * ii[i];
+                    self.integ.two_step_update(
+                        TwoStep {
+                            x: &mut x[b],
+                            v: &mut v[b],
+                            rot: &mut rot[b],
+                            omega: &mut om[b],
+                            px: &mut px[b],
+                            pv: &mut pv[b],
+                            prot: &mut prot[b],
+                            pomega: &mut pom[b],
+                        },
+                        acc,
+                        alpha,
+                        self.dt,
+                        self.first_two_step,
+                    );
+                    moved |= (x[b] - xb[i]).norm_squared() > self.half_skin2;
+                    lowest = lowest.min(x[b].y);
+                }
+            }
+        }
+        (moved, lowest)
+    }
+}
+
 /// Eq. 3, the pair forces and torques on each particle of `r`: its sums of the pair parts
 /// whose bands cover it, added in part order to zero (`fo`, `to` start at slot `r.start`).
 /// Slot by slot rather than band by band: each result is written once, with no clearing
 /// pass, and the additions are the same (0 + s_q1 + s_q2 + ...), so the bits are too.
-fn sum_bands(
-    acc: &[PairSum],
+///
+/// # Safety
+/// Nothing may write the sums of the parts whose bands cover `r` meanwhile (`acc` is a raw
+/// view because other parts' sums may be written at the same time).
+unsafe fn sum_bands(
+    acc: &SharedMut<PairSum>,
     n: usize,
     part_slots: &[std::ops::Range<usize>],
     r: std::ops::Range<usize>,
@@ -1040,14 +1242,14 @@ fn sum_bands(
                 to.fill(ang_zero());
             }
             [a] => {
-                let a = &acc[a + k..a + next];
+                let a = acc.get(a + k..a + next);
                 for ((f, t), s) in fo.iter_mut().zip(to.iter_mut()).zip(a) {
                     *f = Vector::zeros() + s.f;
                     *t = ang_zero() + s.t;
                 }
             }
             [a, b] => {
-                let (a, b) = (&acc[a + k..a + next], &acc[b + k..b + next]);
+                let (a, b) = (acc.get(a + k..a + next), acc.get(b + k..b + next));
                 for (((f, t), s), u) in fo.iter_mut().zip(to.iter_mut()).zip(a).zip(b) {
                     *f = Vector::zeros() + s.f + u.f;
                     *t = ang_zero() + s.t + u.t;
@@ -1057,7 +1259,7 @@ fn sum_bands(
                 for (m, (f, t)) in fo.iter_mut().zip(to.iter_mut()).enumerate() {
                     let (mut sf, mut st) = (Vector::zeros(), ang_zero());
                     for &q in &cover[..nc] {
-                        let s = &acc[q + k + m];
+                        let s = &acc.get(q + k + m..q + k + m + 1)[0];
                         sf += s.f;
                         st += s.t;
                     }
@@ -1362,7 +1564,9 @@ mod tests {
         ];
         for r in [0..n, 0..64, 64..300, 17..151, 150..151, 290..300] {
             let (mut fo, mut to) = (vec![Vector::zeros(); r.len()], vec![ang_zero(); r.len()]);
-            sum_bands(&acc, n, &bands, r.clone(), &mut fo, &mut to);
+            let view = SharedMut::new(&mut acc);
+            // SAFETY: nothing else touches `acc` meanwhile.
+            unsafe { sum_bands(&view, n, &bands, r.clone(), &mut fo, &mut to) };
             for (m, i) in r.clone().enumerate() {
                 let (mut f, mut t) = (Vector::zeros(), ang_zero());
                 for (q, b) in bands.iter().enumerate() {
