@@ -445,9 +445,9 @@ pub struct KernelTiming {
 }
 
 /// Times the step's kernels on a settled scene with `threads` threads: the neighbour rebuild
-/// (binning + pair list), the pair contact loop, the particle loop (pair sums and wall contacts,
-/// without the velocity update) and the Verlet kick-drift, each in ten batches of `reps / 10`
-/// calls.
+/// (binning + pair list), the pair contact loop (with the wall contacts, which it makes), the
+/// particle loop (adding up the pair sums and wall contacts, without the velocity update), the
+/// wall contacts alone and the Verlet kick-drift, each in ten batches of `reps / 10` calls.
 pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming> {
     let mut sc = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
     sc.world.set_threads(threads);
@@ -482,9 +482,11 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
         time("neighbour rebuild", n, "particles", &mut || {
             w.rebuild();
         });
-        time("pair contacts", pairs, "pairs", &mut || w.pair_forces());
+        time("pair + wall contacts", pairs, "pairs", &mut || {
+            w.pair_forces()
+        });
         time(
-            "particle loop (pair sums + walls)",
+            "particle loop (adding up the forces)",
             n,
             "particles",
             &mut || w.particle_loop(false),
@@ -510,7 +512,10 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
         w.particles = saved;
         let mut s2 = driver::settled(scn, Some(std::path::Path::new("recordings/cache")));
         s2.world.set_threads(threads);
-        time("whole step (scene)", n, "particles", &mut || s2.step());
+        // As the run loop steps between the steps it records: the last pass left to the next.
+        time("whole step (scene)", n, "particles", &mut || {
+            s2.step_deferring_kick()
+        });
         out
     }
 }

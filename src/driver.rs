@@ -51,8 +51,9 @@ pub struct RunLog {
 /// A scene's hook into the step loop (MercuryDPM's actionsBeforeTimeStep / AfterTimeStep).
 ///
 /// The run loop steps with [`World::step_deferring_kick`] between the steps it records or
-/// checks, so a process may find the velocities half a kick behind (positions, forces and the
-/// rest are final): one that reads or sets velocities calls [`World::complete_kick`] first.
+/// checks, so a process may find the velocities half a kick behind and the forces not yet
+/// added up (positions, wall forces and the rest are final): one that reads or sets velocities
+/// or forces calls [`World::complete_kick`] first.
 pub trait Process: Send {
     /// Called before each step.
     fn before_step(&mut self, _world: &mut World, _log: &mut RunLog) {}
@@ -838,7 +839,8 @@ pub fn run(
             save_cache(&mut scene, &mut need_cache, scn);
             particle_steps += scene.world.particles.len() as f64;
             // The velocities after this step are read only where it is checked or recorded
-            // (or is the last): elsewhere its last half-kick is left to the next step's pass.
+            // (or is the last): elsewhere its last pass (forces added up, second half-kick) is
+            // left to the next step's kick-drift.
             let next = scene.world.steps + 1;
             if next.is_multiple_of(guard_every)
                 || next.is_multiple_of(frame_every)
@@ -904,7 +906,7 @@ pub fn run(
             }
         }
     }
-    // (A stop by a signal can come after a step that left its kick due.)
+    // (A stop by a signal can come after a step that left its last pass due.)
     scene.world.complete_kick();
     if stop.is_none() {
         save_cache(&mut scene, &mut need_cache, scn);

@@ -348,6 +348,15 @@ impl<T> SharedMut<T> {
         std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start)
     }
 
+    /// A view of a slice that is only ever read through it ([`SharedMut::get`],
+    /// [`SharedMut::all`]); writing through it is undefined behaviour.
+    pub fn read_only(s: &[T]) -> Self {
+        SharedMut {
+            ptr: s.as_ptr() as *mut T,
+            len: s.len(),
+        }
+    }
+
     /// The sub-slice `r`, to read.
     ///
     /// # Safety

@@ -149,16 +149,22 @@ pub struct World {
     two_step_started: bool,
     /// Per span, whether a particle moved more than half the skin.
     span_flags: Vec<bool>,
-    /// The last step's second half-kick, when it was left to the next kick-drift
-    /// ([`World::step_deferring_kick`]).
+    /// The last step's last pass (forces added up, second half-kick), when it was left to the
+    /// next kick-drift ([`World::step_deferring_kick`].
     pending_kick: Option<PendingKick>,
+    /// Per particle slot, the force (N) and torque (N m) of its wall contacts at the last
+    /// evaluation (eq. 11-17); set for the particles that may touch a wall (the
+    /// [`World::wall_candidates`]), meaningless for the others.
+    wall_f: Vec<Vector>,
+    wall_t: Vec<AngVector>,
 }
 
-/// A velocity-Verlet step's second half-kick, v += (F / m + g) dt / 2, left for the next step's
-/// kick-drift to take in its own pass over the particles ([`World::step_deferring_kick`]).
+/// A velocity-Verlet step's last pass, left for the next step's kick-drift to make in its own
+/// pass over the particles ([`World::step_deferring_kick`]): the forces added up (the pair
+/// parts' sums and the wall contacts, eq. 3) and the second half-kick v += (F / m + g) dt / 2.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct PendingKick {
-    /// The particles of that step: the slots `0..n` (particles added since have no kick due).
+    /// The particles of that step: the slots `0..n` (particles added since have none due).
     n: usize,
     /// Its time step (s).
     dt: Real,
@@ -208,6 +214,8 @@ impl World {
             two_step_started: false,
             span_flags: Vec::new(),
             pending_kick: None,
+            wall_f: Vec::new(),
+            wall_t: Vec::new(),
         }
     }
 
@@ -248,7 +256,7 @@ impl World {
     /// Compacts removed particles away and rebuilds the neighbour list. Returns how many
     /// particles were removed.
     pub fn rebuild(&mut self) -> usize {
-        // The build reorders the particles: a half-kick still due is made first.
+        // The build reorders the particles: a pass still due is made first.
         self.complete_kick();
         self.nl.save_history(&self.particles);
         let removed = self.particles.compact();
@@ -329,51 +337,40 @@ impl World {
         self.step_with(false)
     }
 
-    /// [`World::step`], except that with velocity Verlet the step's second half-kick
-    /// v += (F / m + g) dt / 2 is left due, and the next step's kick-drift makes it in the same
-    /// pass as its own half-kick and drift: the same operations in the same order, so the run
-    /// is bitwise the one of [`World::step`], with one pass over the particles fewer per step
-    /// (the kick of the particle loop, about 3 % of a step of the reference scene).
+    /// [`World::step`], except that with velocity Verlet the step's last pass over the
+    /// particles is left due: adding up each particle's forces (the pair parts' sums and its
+    /// wall contacts, eq. 3) and the second half-kick v += (F / m + g) dt / 2. The next step's
+    /// kick-drift makes them in its own pass, the same operations in the same order, so the run
+    /// is bitwise the one of [`World::step`], with one pass over the particles (and one
+    /// hand-off between the threads) fewer per step. The wall contacts themselves are made with
+    /// the pair loop, in the step.
     ///
-    /// Until the next step the velocities are then the half-step ones (positions, forces and
-    /// everything else are final): call it only when nothing reads or changes velocities before
-    /// the next step, or call [`World::complete_kick`] first. [`World::export`] and
-    /// [`World::rebuild`] make a due kick themselves; a particle added meanwhile has none.
+    /// Until the next step the velocities are then the half-step ones and the forces and
+    /// torques those of the step before (positions, wall springs and wall forces, and
+    /// everything else are final): call it only when nothing reads or changes velocities or
+    /// forces before the next step, or call [`World::complete_kick`] first. [`World::export`]
+    /// and [`World::rebuild`] make a due pass themselves; a particle added meanwhile has none.
     pub fn step_deferring_kick(&mut self) -> usize {
         self.step_with(true)
     }
 
-    /// Makes a half-kick left due by [`World::step_deferring_kick`] (on the team): the
+    /// Makes the pass left due by [`World::step_deferring_kick`] (on the team): the forces and
     /// velocities are then those at the end of the last step, as after [`World::step`].
     pub fn complete_kick(&mut self) {
         let Some(k) = self.pending_kick.take() else {
             return;
         };
         let n = k.n.min(self.particles.len());
-        let p = &mut self.particles;
-        let (v, om) = (SharedMut::new(&mut p.vel), SharedMut::new(&mut p.omega));
-        let (x, rot) = (SharedMut::new(&mut p.pos), SharedMut::new(&mut p.rot));
-        let (f, t, im, ii) = (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
+        let mut u = self.update_view(true, false);
+        (u.kick, u.g, u.dt) = (true, k.gravity, k.dt);
         self.team.for_each_span(n, |_, r| {
-            // SAFETY: spans are disjoint.
-            let run = unsafe {
-                VerletRun {
-                    x: x.range(r.clone()),
-                    v: v.range(r.clone()),
-                    rot: rot.range(r.clone()),
-                    omega: om.range(r.clone()),
-                    force: &f[r.clone()],
-                    torque: &t[r.clone()],
-                    inv_mass: &im[r.clone()],
-                    inv_inertia: &ii[r],
-                }
-            };
-            integrator::verlet_kick_run(run, k.gravity, k.dt);
+            // SAFETY: spans are disjoint; nothing else runs meanwhile.
+            unsafe { u.run(r) };
         });
     }
 
-    /// Whether the last step left its second half-kick due ([`World::step_deferring_kick`]):
-    /// the velocities are then the half-step ones.
+    /// Whether the last step left its last pass due ([`World::step_deferring_kick`]): the
+    /// velocities are then the half-step ones, and the forces not yet added up.
     pub fn kick_pending(&self) -> bool {
         self.pending_kick.is_some()
     }
@@ -399,7 +396,8 @@ impl World {
     }
 
     /// Verlet first half over all particles, flagging a rebuild when one moved too far; makes
-    /// the last step's second half-kick first where it was left due.
+    /// the last step's last pass (forces added up, second half-kick) first where it was left
+    /// due.
     pub fn kick_drift(&mut self) {
         let n = self.particles.len();
         self.span_flags.resize(self.team.size(), false);
@@ -421,9 +419,10 @@ impl World {
         self.gather_lowest();
     }
 
-    /// The kick-drift's view of the particles, taking the half-kick due (if any).
+    /// The kick-drift's view of the particles, taking the pass due (if any).
     fn drift_view(&mut self) -> DriftView {
         let due = self.pending_kick.take();
+        let sums_of = self.sums_view();
         let p = &mut self.particles;
         DriftView {
             x: SharedMut::new(&mut p.pos),
@@ -435,6 +434,7 @@ impl World {
             im: SharedMut::new(&mut p.inv_mass),
             ii: SharedMut::new(&mut p.inv_inertia),
             xb: SharedMut::new(&mut p.pos_at_build),
+            sums_of,
             due,
             g: self.gravity,
             dt: self.dt,
@@ -447,7 +447,16 @@ impl World {
     /// `defer_kick`: see [`World::step_deferring_kick`].
     fn evaluate_forces(&mut self, update: bool, defer_kick: bool) {
         self.pair_forces();
-        self.particle_passes(true, update, defer_kick);
+        if update && defer_kick && self.integrator.is_verlet() {
+            // The sums and the kick are made by the next step's kick-drift.
+            self.pending_kick = Some(PendingKick {
+                n: self.particles.len(),
+                dt: self.dt,
+                gravity: self.gravity,
+            });
+        } else {
+            self.particle_passes(true, update);
+        }
         self.forces_valid = true;
     }
 
@@ -503,13 +512,62 @@ impl World {
     /// order, into its own per-particle sums, and the particle loop adds the parts in part
     /// order. The cut depends only on the list, so the sums are bitwise the same on any number
     /// of threads, and no thread waits on another's particles.
+    ///
+    /// Each thread then takes the wall contacts (eq. 11-17) of the particles of its span that
+    /// may touch a wall, into [`World::wall_f`]: they read what the pair loop reads, and so
+    /// need no loop of their own.
     pub fn pair_forces(&mut self) {
+        // (A pass still due reads the sums this overwrites.)
+        self.complete_kick();
         self.prepare_pair_outputs();
+        self.prepare_particle_loop();
+        let n = self.particles.len();
         let pv = self.pair_view();
-        self.team.for_each_index(PAIR_PARTS, |q| {
-            // SAFETY: parts write disjoint ranges; nothing writes the inputs meanwhile.
-            unsafe { pv.part(q) }
+        let wv = self.wall_view();
+        let team = &*self.team;
+        team.run(&|t| {
+            for q in team.share(t, PAIR_PARTS) {
+                // SAFETY: parts write disjoint ranges; nothing writes the inputs meanwhile.
+                unsafe { pv.part(q) }
+            }
+            // SAFETY: the spans are disjoint.
+            unsafe { wv.run(team.span(t, n)) }
         });
+    }
+
+    /// The wall contacts alone ([`World::pair_forces`] makes them too), for the kernel
+    /// benchmark.
+    pub fn wall_contact_pass(&mut self) {
+        self.prepare_particle_loop();
+        let n = self.particles.len();
+        let wv = self.wall_view();
+        self.team.for_each_span(n, |_, r| {
+            // SAFETY: the spans are disjoint.
+            unsafe { wv.run(r) }
+        });
+    }
+
+    /// The wall contacts' view.
+    fn wall_view(&mut self) -> WallView {
+        let p = &mut self.particles;
+        WallView {
+            x: SharedMut::new(&mut p.pos),
+            v: SharedMut::new(&mut p.vel),
+            om: SharedMut::new(&mut p.omega),
+            radius: SharedMut::new(&mut p.radius),
+            mass: SharedMut::new(&mut p.mass),
+            ws: SharedMut::new(&mut p.wall_springs),
+            wf: SharedMut::new(&mut self.wall_forces),
+            wall_f: SharedMut::new(&mut self.wall_f),
+            wall_t: SharedMut::new(&mut self.wall_t),
+            walls: SharedMut::new(&mut self.walls.list),
+            wall_mask: SharedMut::new(&mut self.wall_mask),
+            wall_candidates: SharedMut::new(&mut self.wall_candidates),
+            law: self.pw,
+            integ: self.integrator,
+            dt: self.dt,
+            record: self.record_wall_forces,
+        }
     }
 
     /// Before the pair loop: the per-list preparation and the outputs' sizes.
@@ -549,24 +607,16 @@ impl World {
 
     /// Gathers forces per particle, adds walls and gravity, and updates the state.
     pub fn particle_loop(&mut self, update: bool) {
-        self.particle_passes(true, update, false);
-    }
-
-    /// The particle loop's wall contacts alone (eq. 11-17), for the kernel benchmark: the wall
-    /// forces are added to the forces of the last particle loop (which this leaves changed).
-    pub fn wall_contact_pass(&mut self) {
-        self.particle_passes(false, false, false);
+        self.particle_passes(true, update);
     }
 
     /// The particle loop: the pair sums when `sums` (else the forces are left as they are),
-    /// the wall contacts, and the integrator's update when `update` (velocity Verlet's
-    /// half-kick left due with `defer_kick`).
-    fn particle_passes(&mut self, sums: bool, update: bool, defer_kick: bool) {
+    /// the wall contacts of the last pair loop ([`World::pair_forces`]), and the integrator's
+    /// update when `update`.
+    fn particle_passes(&mut self, sums: bool, update: bool) {
         let n = self.particles.len();
-        // (A kick still due would be lost under the new forces.)
-        self.complete_kick();
         self.prepare_particle_loop();
-        let u = self.update_view(sums, update, defer_kick);
+        let u = self.update_view(sums, update);
         let integ = u.integ;
         let flags = SharedMut::new(&mut self.span_flags);
         let low = SharedMut::new(&mut self.span_low);
@@ -576,7 +626,13 @@ impl World {
             unsafe { low.range(c..c + 1)[0] = lowest };
             unsafe { flags.range(c..c + 1)[0] = moved };
         });
-        self.finish_particle_loop(update, integ, defer_kick);
+        if update && integ.two_step() {
+            self.gather_lowest();
+            self.two_step_started = true;
+            if self.span_flags[..self.team.size()].iter().any(|&m| m) {
+                self.needs_rebuild = true;
+            }
+        }
     }
 
     /// Before the particle loop: the buffers it needs, sized for the particles.
@@ -599,29 +655,16 @@ impl World {
         if self.part_slots.len() != PAIR_PARTS || self.part_slots.iter().any(|r| r.end > n) {
             self.part_slots = vec![0..0; PAIR_PARTS];
         }
-    }
-
-    /// After the particle loop: the kick left due, and the two-step schemes' moves.
-    fn finish_particle_loop(&mut self, update: bool, integ: Integrator, defer_kick: bool) {
-        if update && integ.is_verlet() && defer_kick {
-            self.pending_kick = Some(PendingKick {
-                n: self.particles.len(),
-                dt: self.dt,
-                gravity: self.gravity,
-            });
-        }
-        if update && integ.two_step() {
-            self.gather_lowest();
-            self.two_step_started = true;
-            if self.span_flags[..self.team.size()].iter().any(|&m| m) {
-                self.needs_rebuild = true;
-            }
+        if self.wall_f.len() != n {
+            self.wall_f.resize(n, Vector::zeros());
+            self.wall_t.resize(n, ang_zero());
         }
     }
 
     /// The particle loop's view (after [`World::prepare_particle_loop`]).
-    fn update_view(&mut self, sums: bool, update: bool, defer_kick: bool) -> UpdateView {
+    fn update_view(&mut self, sums: bool, update: bool) -> UpdateView {
         let integ = self.integrator;
+        let sums_of = self.sums_view();
         let p = &mut self.particles;
         UpdateView {
             x: SharedMut::new(&mut p.pos),
@@ -634,28 +677,30 @@ impl World {
             pom: SharedMut::new(&mut p.prev_omega),
             fo: SharedMut::new(&mut p.force),
             to: SharedMut::new(&mut p.torque),
-            ws: SharedMut::new(&mut p.wall_springs),
-            wf: SharedMut::new(&mut self.wall_forces),
-            radius: SharedMut::new(&mut p.radius),
-            mass: SharedMut::new(&mut p.mass),
             im: SharedMut::new(&mut p.inv_mass),
             ii: SharedMut::new(&mut p.inv_inertia),
             xb: SharedMut::new(&mut p.pos_at_build),
-            acc: SharedMut::new(&mut self.acc),
-            part_slots: SharedMut::new(&mut self.part_slots),
-            walls: SharedMut::new(&mut self.walls.list),
-            wall_mask: SharedMut::new(&mut self.wall_mask),
-            wall_candidates: SharedMut::new(&mut self.wall_candidates),
-            law: self.pw,
+            sums_of,
             integ,
             dt: self.dt,
             g: self.gravity,
             first_two_step: !self.two_step_started,
             half_skin2: (0.5 * self.nl.skin).powi(2),
-            record: self.record_wall_forces,
             sums,
-            kick: update && integ.is_verlet() && !defer_kick,
+            kick: update && integ.is_verlet(),
             two_step: update && !integ.is_verlet(),
+        }
+    }
+
+    /// The last evaluation's forces as the pair loop left them.
+    fn sums_view(&mut self) -> Sums {
+        Sums {
+            acc: SharedMut::new(&mut self.acc),
+            part_slots: SharedMut::new(&mut self.part_slots),
+            wall_candidates: SharedMut::new(&mut self.wall_candidates),
+            wall_mask: SharedMut::new(&mut self.wall_mask),
+            wall_f: SharedMut::new(&mut self.wall_f),
+            wall_t: SharedMut::new(&mut self.wall_t),
         }
     }
 
@@ -766,23 +811,42 @@ impl World {
     pub fn export(&self) -> WorldState {
         let mut particles = self.particles.clone();
         if let Some(k) = self.pending_kick {
-            // The state as after `World::step`: the kick due, made as `complete_kick` makes it.
+            // The state as after `World::step`: the pass due, made as `complete_kick` makes it.
             let n = k.n.min(particles.len());
             let p = &mut particles;
-            integrator::verlet_kick_run(
-                VerletRun {
-                    x: &mut p.pos[..n],
-                    v: &mut p.vel[..n],
-                    rot: &mut p.rot[..n],
-                    omega: &mut p.omega[..n],
-                    force: &p.force[..n],
-                    torque: &p.torque[..n],
-                    inv_mass: &p.inv_mass[..n],
-                    inv_inertia: &p.inv_inertia[..n],
+            let u = UpdateView {
+                x: SharedMut::new(&mut p.pos),
+                v: SharedMut::new(&mut p.vel),
+                rot: SharedMut::new(&mut p.rot),
+                om: SharedMut::new(&mut p.omega),
+                px: SharedMut::new(&mut p.prev_pos),
+                pv: SharedMut::new(&mut p.prev_vel),
+                prot: SharedMut::new(&mut p.prev_rot),
+                pom: SharedMut::new(&mut p.prev_omega),
+                fo: SharedMut::new(&mut p.force),
+                to: SharedMut::new(&mut p.torque),
+                im: SharedMut::new(&mut p.inv_mass),
+                ii: SharedMut::new(&mut p.inv_inertia),
+                xb: SharedMut::new(&mut p.pos_at_build),
+                sums_of: Sums {
+                    acc: SharedMut::read_only(&self.acc),
+                    part_slots: SharedMut::read_only(&self.part_slots),
+                    wall_candidates: SharedMut::read_only(&self.wall_candidates),
+                    wall_mask: SharedMut::read_only(&self.wall_mask),
+                    wall_f: SharedMut::read_only(&self.wall_f),
+                    wall_t: SharedMut::read_only(&self.wall_t),
                 },
-                k.gravity,
-                k.dt,
-            );
+                integ: self.integrator,
+                dt: k.dt,
+                g: k.gravity,
+                first_two_step: false,
+                half_skin2: 0.0,
+                sums: true,
+                kick: true,
+                two_step: false,
+            };
+            // SAFETY: the views write only the copy, and read the world's sums.
+            unsafe { u.run(0..n) };
         }
         WorldState {
             particles,
@@ -875,6 +939,136 @@ impl World {
     }
 }
 
+/// The forces of the last evaluation as the pair loop left them: per part of the pair list its
+/// sums ([`PAIR_PARTS`] bands of slots), and the wall contacts of the particles near a wall
+/// (`World::wall_f`). Adding them up is eq. 3.
+#[derive(Clone, Copy)]
+struct Sums {
+    acc: SharedMut<PairSum>,
+    part_slots: SharedMut<Range<usize>>,
+    wall_candidates: SharedMut<u32>,
+    wall_mask: SharedMut<u64>,
+    wall_f: SharedMut<Vector>,
+    wall_t: SharedMut<AngVector>,
+}
+
+impl Sums {
+    /// The wall candidates among the slots `r` (in slot order: a sub-slice).
+    ///
+    /// # Safety
+    /// Nothing may write the candidates meanwhile.
+    unsafe fn candidates(&self, r: Range<usize>) -> &[u32] {
+        let wc = self.wall_candidates.all();
+        &wc[wc.partition_point(|&i| (i as usize) < r.start)
+            ..wc.partition_point(|&i| (i as usize) < r.end)]
+    }
+
+    /// The forces (N) and torques (N m) of the slots `r` into `fo`, `to` (from slot
+    /// `r.start`): the parts' sums in part order, then the wall contacts of the candidates
+    /// `cand` (from the first at or after `r.start`). Returns the candidates after `r`.
+    ///
+    /// # Safety
+    /// Nothing may write the sums of the parts covering `r`, nor the wall contacts, meanwhile.
+    #[inline(always)]
+    unsafe fn add_up<'c>(
+        &self,
+        r: Range<usize>,
+        cand: &'c [u32],
+        fo: &mut [Vector],
+        to: &mut [AngVector],
+    ) -> &'c [u32] {
+        // The sums' stride: the particles of the evaluation that made them.
+        let n = self.acc.len() / PAIR_PARTS;
+        sum_bands(&self.acc, n, self.part_slots.all(), r.clone(), fo, to);
+        let here = cand.partition_point(|&i| (i as usize) < r.end);
+        let (block, rest) = cand.split_at(here);
+        let (mask, wf, wt) = (self.wall_mask.all(), self.wall_f.all(), self.wall_t.all());
+        for &i in block {
+            let i = i as usize;
+            if mask[i] != 0 {
+                // The same addition as when the contact was added at once.
+                fo[i - r.start] += wf[i];
+                to[i - r.start] += wt[i];
+            }
+        }
+        rest
+    }
+}
+
+/// The wall contacts' view: for the particles near a wall in any range of slots, their contacts
+/// with the walls (eq. 11-17) into `World::wall_f`, their wall springs and, when recorded,
+/// the forces on the walls.
+#[derive(Clone, Copy)]
+struct WallView {
+    /// Positions (m), velocities (m/s), angular velocities (rad/s), radii (m), masses (kg):
+    /// read.
+    x: SharedMut<Vector>,
+    v: SharedMut<Vector>,
+    om: SharedMut<AngVector>,
+    radius: SharedMut<Real>,
+    mass: SharedMut<Real>,
+    ws: SharedMut<[WallSpring; MAX_WALL_CONTACTS]>,
+    wf: SharedMut<[WallForce; MAX_WALL_CONTACTS]>,
+    wall_f: SharedMut<Vector>,
+    wall_t: SharedMut<AngVector>,
+    walls: SharedMut<crate::walls::Wall>,
+    wall_mask: SharedMut<u64>,
+    wall_candidates: SharedMut<u32>,
+    law: ContactLaw,
+    integ: Integrator,
+    /// Time step (s).
+    dt: Real,
+    record: bool,
+}
+
+impl WallView {
+    /// The wall contacts of the candidates among the slots `r`.
+    ///
+    /// # Safety
+    /// No other thread may touch the slots `r` of the written arrays meanwhile, nor write the
+    /// particles' positions, velocities, angular velocities, radii or masses.
+    unsafe fn run(&self, r: Range<usize>) {
+        let wc = self.wall_candidates.all();
+        let cand = &wc[wc.partition_point(|&i| (i as usize) < r.start)
+            ..wc.partition_point(|&i| (i as usize) < r.end)];
+        let (x, v, om) = (self.x.all(), self.v.all(), self.om.all());
+        let (radius, mass, walls, mask) = (
+            self.radius.all(),
+            self.mass.all(),
+            self.walls.all(),
+            self.wall_mask.all(),
+        );
+        for &i in cand {
+            let i = i as usize;
+            if mask[i] == 0 {
+                // (Its wall springs and forces were cleared when the mask was made.)
+                continue;
+            }
+            let rec = if self.record {
+                Some(&mut self.wf.range(i..i + 1)[0])
+            } else {
+                None
+            };
+            let (fw, tw) = wall_contacts(
+                walls,
+                mask[i],
+                &self.law,
+                &x[i],
+                &v[i],
+                om[i],
+                radius[i],
+                mass[i],
+                &mut self.ws.range(i..i + 1)[0],
+                self.dt,
+                self.integ,
+                rec,
+            );
+            self.wall_f.range(i..i + 1)[0] = fw;
+            self.wall_t.range(i..i + 1)[0] = tw;
+        }
+    }
+}
+
 /// The kick-drift's view of the particles (the first stage of a velocity-Verlet step), for
 /// any range of slots: raw views of what it writes, the rest read only.
 #[derive(Clone, Copy)]
@@ -883,13 +1077,15 @@ struct DriftView {
     v: SharedMut<Vector>,
     rot: SharedMut<AngVector>,
     om: SharedMut<AngVector>,
-    /// Forces (N) and torques (N m), read.
+    /// Forces (N) and torques (N m): read, and first added up where the last pass is due.
     f: SharedMut<Vector>,
     t: SharedMut<AngVector>,
+    /// The last evaluation's forces as the pair loop left them.
+    sums_of: Sums,
     im: SharedMut<Real>,
     ii: SharedMut<Real>,
     xb: SharedMut<Vector>,
-    /// The last step's second half-kick, if it was left due.
+    /// The last step's last pass, if it was left due.
     due: Option<PendingKick>,
     /// Gravity (m/s^2), time step (s), half the skin squared (m^2).
     g: Vector,
@@ -898,56 +1094,68 @@ struct DriftView {
 }
 
 impl DriftView {
-    /// Kick-drift of the slots `r` (the half-kick due first, for the slots it is due on):
-    /// whether one moved more than half the skin since the build, and the lowest height (m).
+    /// Kick-drift of the slots `r`: where the last step's last pass was left due (for the slots
+    /// it is due on), first the forces added up (the parts' sums and the wall contacts, eq. 3)
+    /// and the second half-kick, block by block so that a block's forces are still in the
+    /// first-level cache for its kicks. Returns whether a particle moved more than half the
+    /// skin since the build, and the lowest height (m).
     ///
     /// # Safety
-    /// No other thread may touch the slots `r` of the written arrays meanwhile.
+    /// No other thread may touch the slots `r` of the written arrays meanwhile, nor write the
+    /// sums.
     unsafe fn run(&self, r: Range<usize>) -> (bool, Real) {
-        let (x, v, rot, om) = (
-            self.x.range(r.clone()),
-            self.v.range(r.clone()),
-            self.rot.range(r.clone()),
-            self.om.range(r.clone()),
-        );
-        // The slots with a half-kick due come first (particles added since come after).
-        let cut = self.due.map_or(0, |k| k.n.clamp(r.start, r.end) - r.start);
-        let before = self.due.map(|k| (k.gravity, k.dt));
-        let (xa, xz) = x.split_at_mut(cut);
-        let (va, vz) = v.split_at_mut(cut);
-        let (ra, rz) = rot.split_at_mut(cut);
-        let (oa, oz) = om.split_at_mut(cut);
-        let (i0, ic) = (r.start, r.start + cut);
-        let mut lowest = Real::INFINITY;
-        let mut moved = false;
-        for (x, v, rot, om, s, before) in [
-            (xa, va, ra, oa, i0..ic, before),
-            (xz, vz, rz, oz, ic..r.end, None),
-        ] {
-            if s.is_empty() {
-                continue;
+        let mut report = (false, Real::INFINITY);
+        let mut take = |s: Range<usize>, before: Option<(Vector, Real)>| {
+            let (moved, lowest) = self.drift(s, before);
+            report = (report.0 | moved, report.1.min(lowest));
+        };
+        match self.due {
+            Some(k) => {
+                // The slots with a pass due come first (particles added since come after).
+                let cut = k.n.clamp(r.start, r.end);
+                let mut cand = self.sums_of.candidates(r.start..cut);
+                for a in (r.start..cut).step_by(UPDATE_BLOCK) {
+                    let e = (a + UPDATE_BLOCK).min(cut);
+                    cand = self
+                        .sums_of
+                        .add_up(a..e, cand, self.f.range(a..e), self.t.range(a..e));
+                    take(a..e, Some((k.gravity, k.dt)));
+                }
+                take(cut..r.end, None);
             }
-            let rep = integrator::verlet_kick_drift_run(
-                VerletRun {
-                    x,
-                    v,
-                    rot,
-                    omega: om,
-                    force: self.f.get(s.clone()),
-                    torque: self.t.get(s.clone()),
-                    inv_mass: self.im.get(s.clone()),
-                    inv_inertia: self.ii.get(s.clone()),
-                },
-                self.xb.get(s),
-                self.g,
-                self.dt,
-                self.half_skin2,
-                before,
-            );
-            moved |= rep.moved;
-            lowest = lowest.min(rep.lowest);
+            None => take(r, None),
         }
-        (moved, lowest)
+        report
+    }
+
+    /// [`integrator::verlet_kick_drift_run`] over the slots `s` (with the half-kick due, whose
+    /// forces are added up).
+    ///
+    /// # Safety
+    /// As [`DriftView::run`].
+    #[inline(always)]
+    unsafe fn drift(&self, s: Range<usize>, before: Option<(Vector, Real)>) -> (bool, Real) {
+        if s.is_empty() {
+            return (false, Real::INFINITY);
+        }
+        let rep = integrator::verlet_kick_drift_run(
+            VerletRun {
+                x: self.x.range(s.clone()),
+                v: self.v.range(s.clone()),
+                rot: self.rot.range(s.clone()),
+                omega: self.om.range(s.clone()),
+                force: self.f.get(s.clone()),
+                torque: self.t.get(s.clone()),
+                inv_mass: self.im.get(s.clone()),
+                inv_inertia: self.ii.get(s.clone()),
+            },
+            self.xb.get(s),
+            self.g,
+            self.dt,
+            self.half_skin2,
+            before,
+        );
+        (rep.moved, rep.lowest)
     }
 }
 
@@ -1032,28 +1240,18 @@ struct UpdateView {
     pom: SharedMut<AngVector>,
     fo: SharedMut<Vector>,
     to: SharedMut<AngVector>,
-    ws: SharedMut<[WallSpring; MAX_WALL_CONTACTS]>,
-    wf: SharedMut<[WallForce; MAX_WALL_CONTACTS]>,
-    radius: SharedMut<Real>,
-    mass: SharedMut<Real>,
     im: SharedMut<Real>,
     ii: SharedMut<Real>,
     xb: SharedMut<Vector>,
-    /// The pair parts' sums, read.
-    acc: SharedMut<PairSum>,
-    part_slots: SharedMut<Range<usize>>,
-    walls: SharedMut<crate::walls::Wall>,
-    wall_mask: SharedMut<u64>,
-    wall_candidates: SharedMut<u32>,
-    law: ContactLaw,
+    /// The pair parts' sums and the wall contacts of the last evaluation, read.
+    sums_of: Sums,
     integ: Integrator,
     /// Time step (s), gravity (m/s^2), half the skin squared (m^2).
     dt: Real,
     g: Vector,
     first_two_step: bool,
     half_skin2: Real,
-    record: bool,
-    /// Add the pair sums (else the forces are left as they are).
+    /// Add the pair sums and wall contacts (else the forces are left as they are).
     sums: bool,
     /// Velocity Verlet's second half-kick.
     kick: bool,
@@ -1070,83 +1268,22 @@ impl UpdateView {
     /// whose bands cover them. Positions, velocities and angular velocities are only read
     /// unless the loop kicks or takes a two-step update (then nothing else may read them).
     unsafe fn run(&self, r: Range<usize>) -> (bool, Real) {
-        let n = self.fo.len();
-        let (fo, to, ws) = (
-            self.fo.range(r.clone()),
-            self.to.range(r.clone()),
-            self.ws.range(r.clone()),
-        );
-        let mut wf = if self.record {
-            Some(self.wf.range(r.clone()))
-        } else {
-            None
-        };
+        let (fo, to) = (self.fo.range(r.clone()), self.to.range(r.clone()));
         let i0 = r.start;
         let mut moved = false;
         let mut lowest = Real::INFINITY;
-        // The range's wall candidates (in slot order: a sub-slice).
-        let wc = self.wall_candidates.all();
-        let (radius, mass, im, ii, xb) = (
-            self.radius.all(),
-            self.mass.all(),
-            self.im.all(),
-            self.ii.all(),
-            self.xb.all(),
-        );
-        let (walls, wall_mask, part_slots) = (
-            self.walls.all(),
-            self.wall_mask.all(),
-            self.part_slots.all(),
-        );
-        let mut cand = &wc[wc.partition_point(|&i| (i as usize) < r.start)
-            ..wc.partition_point(|&i| (i as usize) < r.end)];
+        let (im, ii, xb) = (self.im.all(), self.ii.all(), self.xb.all());
+        let mut cand = self.sums_of.candidates(r.clone());
         // Block by block, so that a block's sums are still in the core's first-level cache
-        // when its walls and update read them.
+        // when its update reads them.
         for a in r.clone().step_by(UPDATE_BLOCK) {
             let e = (a + UPDATE_BLOCK).min(r.end);
             let (ka, ke) = (a - i0, e - i0);
-            // Pass 1, eq. 3: the sum of the pair forces, part by part (deterministic).
+            // Passes 1 and 2, eq. 3: the pair and wall forces.
             if self.sums {
-                sum_bands(
-                    &self.acc,
-                    n,
-                    part_slots,
-                    a..e,
-                    &mut fo[ka..ke],
-                    &mut to[ka..ke],
-                );
-            }
-            // Pass 2, eq. 11-17: wall contacts, only for particles near a wall.
-            let here = cand.partition_point(|&i| (i as usize) < e);
-            let (block_cand, rest) = cand.split_at(here);
-            cand = rest;
-            if !block_cand.is_empty() {
-                let (x, v, om) = (self.x.get(a..e), self.v.get(a..e), self.om.get(a..e));
-                for &i in block_cand {
-                    let i = i as usize;
-                    let (b, k) = (i - a, i - i0);
-                    let mask = wall_mask[i];
-                    if mask != 0 {
-                        let (fw, tw) = wall_contacts(
-                            walls,
-                            mask,
-                            &self.law,
-                            &x[b],
-                            &v[b],
-                            om[b],
-                            radius[i],
-                            mass[i],
-                            &mut ws[k],
-                            self.dt,
-                            self.integ,
-                            wf.as_mut().map(|wf| &mut wf[k]),
-                        );
-                        fo[k] += fw;
-                        to[k] += tw;
-                    }
-                    // (A particle with an empty mask had its wall springs and forces cleared
-                    // when the mask was made.)
-                }
+                cand = self
+                    .sums_of
+                    .add_up(a..e, cand, &mut fo[ka..ke], &mut to[ka..ke]);
             }
             // Pass 3: gravity and the integrator's update.
             if self.kick {
@@ -1409,15 +1546,36 @@ mod tests {
         w
     }
 
-    /// Leaving each step's second half-kick to the next kick-drift changes nothing: bit for bit
+    /// Leaving each step's last pass (forces added up, second half-kick) to the next
+    /// kick-drift changes nothing: bit for bit
     /// the run of plain steps, through rebuilds, a change of dt and of gravity, a removal, an
-    /// added particle (which has no kick due) and on two threads; while a kick is due the
+    /// added particle (which has no pass due) and on two threads; while a pass is due the
     /// velocities are the half-step ones, and `complete_kick` makes them the final ones.
     #[test]
     fn deferred_kicks_give_the_plain_run_bit_for_bit() {
-        let run = |defer: bool, threads: usize| -> String {
+        // The pile on a floor and against a side wall (wall contacts, with a shared corner).
+        let walled = || {
             let mut w = pile_world();
+            let (lo, hi) = w.particles.pos.iter().fold(
+                (
+                    Vector::repeat(Real::INFINITY),
+                    Vector::repeat(-Real::INFINITY),
+                ),
+                |(lo, hi), x| (lo.inf(x), hi.sup(x)),
+            );
+            let corner = lo - Vector::repeat(0.002);
+            let floor = Vector::new(hi.x + 0.01, corner.y);
+            let top = Vector::new(corner.x, hi.y + 0.01);
+            w.walls
+                .push(crate::walls::Wall::new("floor", corner, floor));
+            w.walls.push(crate::walls::Wall::new("side", corner, top));
+            w.record_wall_forces = true;
+            w
+        };
+        let run = |defer: bool, threads: usize| -> String {
+            let mut w = walled();
             w.set_threads(threads);
+            let mut contacts = 0;
             for s in 0..400 {
                 match s {
                     100 => w.dt *= 0.8,
@@ -1444,15 +1602,20 @@ mod tests {
                 } else {
                     w.step();
                 }
+                contacts += w
+                    .wall_force_records()
+                    .filter(|r| r[0].wall != u32::MAX)
+                    .count();
             }
             assert!(w.nl.builds > 3, "{} builds", w.nl.builds);
+            assert!(contacts > 2000, "{contacts} wall contacts in the run");
             serde_json::to_string(&w.export()).expect("a state")
         };
         let plain = run(false, 1);
         assert!(run(true, 1) == plain, "deferred kicks, one thread");
         assert!(run(true, 2) == plain, "deferred kicks, two threads");
-        // A kick due: half-step velocities until it is made.
-        let mut a = pile_world();
+        // A pass due: half-step velocities, forces not added up, until it is made.
+        let mut a = walled();
         for _ in 0..5 {
             a.step();
         }
@@ -1460,11 +1623,15 @@ mod tests {
         a.step();
         b.step_deferring_kick();
         assert!(b.kick_pending() && !a.kick_pending());
-        assert!(a.particles.vel != b.particles.vel);
-        assert!(a.particles.pos == b.particles.pos && a.particles.force == b.particles.force);
+        assert!(a.particles.vel != b.particles.vel && a.particles.force != b.particles.force);
+        assert!(a.particles.pos == b.particles.pos);
+        // The state saved meanwhile is the one after the plain step.
+        let saved = |w: &World| serde_json::to_string(&w.export()).expect("a state");
+        assert!(saved(&b) == saved(&a), "a state saved with the pass due");
         b.complete_kick();
         assert!(!b.kick_pending());
         assert!(a.particles.vel == b.particles.vel && a.particles.omega == b.particles.omega);
+        assert!(a.particles.force == b.particles.force && a.particles.torque == b.particles.torque);
     }
 
     /// The list as stored (per part of the pair loop, its near pairs, then its far ones) gives
