@@ -157,6 +157,12 @@ pub struct World {
     /// [`World::wall_candidates`]), meaningless for the others.
     wall_f: Vec<Vector>,
     wall_t: Vec<AngVector>,
+    /// Every pair sum in [`World::acc`] is zero: the last ones were added up (which zeroes
+    /// them), so the pair loop need not zero its bands first.
+    acc_zero: bool,
+    /// Zero the bands before every pair loop all the same (for the test of `acc_zero`).
+    #[cfg(test)]
+    always_zero_bands: bool,
 }
 
 /// A velocity-Verlet step's last pass, left for the next step's kick-drift to make in its own
@@ -216,6 +222,9 @@ impl World {
             pending_kick: None,
             wall_f: Vec::new(),
             wall_t: Vec::new(),
+            acc_zero: true,
+            #[cfg(test)]
+            always_zero_bands: false,
         }
     }
 
@@ -258,6 +267,12 @@ impl World {
     pub fn rebuild(&mut self) -> usize {
         // The build reorders the particles: a pass still due is made first.
         self.complete_kick();
+        if !self.acc_zero {
+            // Sums never added up (the pair loop alone was called): the new bands may cover
+            // them.
+            self.acc.fill(PairSum::zero());
+            self.acc_zero = true;
+        }
         self.nl.save_history(&self.particles);
         let removed = self.particles.compact();
         self.team
@@ -361,12 +376,13 @@ impl World {
             return;
         };
         let n = k.n.min(self.particles.len());
-        let mut u = self.update_view(true, false);
+        let mut u = self.update_view(false);
         (u.kick, u.g, u.dt) = (true, k.gravity, k.dt);
         self.team.for_each_span(n, |_, r| {
             // SAFETY: spans are disjoint; nothing else runs meanwhile.
             unsafe { u.run(r) };
         });
+        self.acc_zero = true;
     }
 
     /// Whether the last step left its last pass due ([`World::step_deferring_kick`]): the
@@ -400,6 +416,7 @@ impl World {
     /// due.
     pub fn kick_drift(&mut self) {
         let n = self.particles.len();
+        let consumes = self.pending_kick.is_some();
         self.span_flags.resize(self.team.size(), false);
         self.span_low.resize(self.team.size(), 0.0);
         let d = self.drift_view();
@@ -415,6 +432,9 @@ impl World {
         });
         if self.span_flags[..self.team.size()].iter().any(|&m| m) {
             self.needs_rebuild = true;
+        }
+        if consumes {
+            self.acc_zero = true;
         }
         self.gather_lowest();
     }
@@ -455,7 +475,7 @@ impl World {
                 gravity: self.gravity,
             });
         } else {
-            self.particle_passes(true, update);
+            self.particle_passes(update);
         }
         self.forces_valid = true;
     }
@@ -524,6 +544,7 @@ impl World {
         let n = self.particles.len();
         let pv = self.pair_view();
         let wv = self.wall_view();
+        self.acc_zero = false;
         let team = &*self.team;
         team.run(&|t| {
             for q in team.share(t, PAIR_PARTS) {
@@ -602,21 +623,24 @@ impl World {
             part_slots: SharedMut::new(&mut self.part_slots),
             part_near: self.nl.part_near(),
             record: self.record_pair_forces,
+            #[cfg(not(test))]
+            zeroed: self.acc_zero,
+            #[cfg(test)]
+            zeroed: self.acc_zero && !self.always_zero_bands,
         }
     }
 
     /// Gathers forces per particle, adds walls and gravity, and updates the state.
     pub fn particle_loop(&mut self, update: bool) {
-        self.particle_passes(true, update);
+        self.particle_passes(update);
     }
 
-    /// The particle loop: the pair sums when `sums` (else the forces are left as they are),
-    /// the wall contacts of the last pair loop ([`World::pair_forces`]), and the integrator's
-    /// update when `update`.
-    fn particle_passes(&mut self, sums: bool, update: bool) {
+    /// The particle loop: the forces added up (the pair sums and the wall contacts of the last
+    /// pair loop, [`World::pair_forces`]), and the integrator's update when `update`.
+    fn particle_passes(&mut self, update: bool) {
         let n = self.particles.len();
         self.prepare_particle_loop();
-        let u = self.update_view(sums, update);
+        let u = self.update_view(update);
         let integ = u.integ;
         let flags = SharedMut::new(&mut self.span_flags);
         let low = SharedMut::new(&mut self.span_low);
@@ -626,6 +650,7 @@ impl World {
             unsafe { low.range(c..c + 1)[0] = lowest };
             unsafe { flags.range(c..c + 1)[0] = moved };
         });
+        self.acc_zero = true;
         if update && integ.two_step() {
             self.gather_lowest();
             self.two_step_started = true;
@@ -662,7 +687,7 @@ impl World {
     }
 
     /// The particle loop's view (after [`World::prepare_particle_loop`]).
-    fn update_view(&mut self, sums: bool, update: bool) -> UpdateView {
+    fn update_view(&mut self, update: bool) -> UpdateView {
         let integ = self.integrator;
         let sums_of = self.sums_view();
         let p = &mut self.particles;
@@ -686,7 +711,6 @@ impl World {
             g: self.gravity,
             first_two_step: !self.two_step_started,
             half_skin2: (0.5 * self.nl.skin).powi(2),
-            sums,
             kick: update && integ.is_verlet(),
             two_step: update && !integ.is_verlet(),
         }
@@ -696,6 +720,7 @@ impl World {
     fn sums_view(&mut self) -> Sums {
         Sums {
             acc: SharedMut::new(&mut self.acc),
+            clear: true,
             part_slots: SharedMut::new(&mut self.part_slots),
             wall_candidates: SharedMut::new(&mut self.wall_candidates),
             wall_mask: SharedMut::new(&mut self.wall_mask),
@@ -830,6 +855,7 @@ impl World {
                 xb: SharedMut::new(&mut p.pos_at_build),
                 sums_of: Sums {
                     acc: SharedMut::read_only(&self.acc),
+                    clear: false,
                     part_slots: SharedMut::read_only(&self.part_slots),
                     wall_candidates: SharedMut::read_only(&self.wall_candidates),
                     wall_mask: SharedMut::read_only(&self.wall_mask),
@@ -841,7 +867,6 @@ impl World {
                 g: k.gravity,
                 first_two_step: false,
                 half_skin2: 0.0,
-                sums: true,
                 kick: true,
                 two_step: false,
             };
@@ -945,6 +970,8 @@ impl World {
 #[derive(Clone, Copy)]
 struct Sums {
     acc: SharedMut<PairSum>,
+    /// Zero the sums once read (the view consumes them).
+    clear: bool,
     part_slots: SharedMut<Range<usize>>,
     wall_candidates: SharedMut<u32>,
     wall_mask: SharedMut<u64>,
@@ -979,7 +1006,15 @@ impl Sums {
     ) -> &'c [u32] {
         // The sums' stride: the particles of the evaluation that made them.
         let n = self.acc.len() / PAIR_PARTS;
-        sum_bands(&self.acc, n, self.part_slots.all(), r.clone(), fo, to);
+        sum_bands(
+            &self.acc,
+            n,
+            self.part_slots.all(),
+            r.clone(),
+            fo,
+            to,
+            self.clear,
+        );
         let here = cand.partition_point(|&i| (i as usize) < r.end);
         let (block, rest) = cand.split_at(here);
         let (mask, wf, wt) = (self.wall_mask.all(), self.wall_f.all(), self.wall_t.all());
@@ -1181,6 +1216,8 @@ struct PairView {
     part_slots: SharedMut<Range<usize>>,
     part_near: [usize; PAIR_PARTS],
     record: bool,
+    /// The sums are zero already (`World::acc_zero`).
+    zeroed: bool,
 }
 
 impl PairView {
@@ -1211,8 +1248,11 @@ impl PairView {
             slot0: slots.start,
         };
         // Zero bytes are the zero record (+0.0 everywhere); this is a plain memset, where
-        // the fill of 32-byte records was a loop of 16-byte stores (4 % of a step).
-        std::ptr::write_bytes(out.acc.as_mut_ptr(), 0, out.acc.len());
+        // the fill of 32-byte records was a loop of 16-byte stores (4 % of a step). Skipped when
+        // the last sums were added up, which zeroed them (2 % of a step).
+        if !self.zeroed {
+            std::ptr::write_bytes(out.acc.as_mut_ptr(), 0, out.acc.len());
+        }
         // The slots were checked when the list was built (`prepare_pairs`) and lie in this
         // part's band (`part_slots`); the kernel matches this CPU.
         (self.kernel)(
@@ -1251,8 +1291,6 @@ struct UpdateView {
     g: Vector,
     first_two_step: bool,
     half_skin2: Real,
-    /// Add the pair sums and wall contacts (else the forces are left as they are).
-    sums: bool,
     /// Velocity Verlet's second half-kick.
     kick: bool,
     /// A two-step scheme's update.
@@ -1280,11 +1318,9 @@ impl UpdateView {
             let e = (a + UPDATE_BLOCK).min(r.end);
             let (ka, ke) = (a - i0, e - i0);
             // Passes 1 and 2, eq. 3: the pair and wall forces.
-            if self.sums {
-                cand = self
-                    .sums_of
-                    .add_up(a..e, cand, &mut fo[ka..ke], &mut to[ka..ke]);
-            }
+            cand = self
+                .sums_of
+                .add_up(a..e, cand, &mut fo[ka..ke], &mut to[ka..ke]);
             // Pass 3: gravity and the integrator's update.
             if self.kick {
                 integrator::verlet_kick_run(
@@ -1348,9 +1384,12 @@ impl UpdateView {
 /// Slot by slot rather than band by band: each result is written once, with no clearing
 /// pass, and the additions are the same (0 + s_q1 + s_q2 + ...), so the bits are too.
 ///
+/// With `clear`, the sums read are zeroed after (the pair loop then finds them zero and skips
+/// its own zeroing, see `World::acc_zero`).
+///
 /// # Safety
-/// Nothing may write the sums of the parts whose bands cover `r` meanwhile (`acc` is a raw
-/// view because other parts' sums may be written at the same time).
+/// Nothing may write the sums of the parts whose bands cover `r` meanwhile, nor read them with
+/// `clear` (`acc` is a raw view because other parts' sums may be written at the same time).
 unsafe fn sum_bands(
     acc: &SharedMut<PairSum>,
     n: usize,
@@ -1358,6 +1397,7 @@ unsafe fn sum_bands(
     r: std::ops::Range<usize>,
     fo: &mut [Vector],
     to: &mut [AngVector],
+    clear: bool,
 ) {
     let i0 = r.start;
     let mut k = r.start;
@@ -1402,6 +1442,13 @@ unsafe fn sum_bands(
                     }
                     (*f, *t) = (sf, st);
                 }
+            }
+        }
+        if clear {
+            // Zero bytes are the zero record; these lines were just read.
+            for &q in &cover[..nc] {
+                let z = acc.range(q + k..q + next);
+                std::ptr::write_bytes(z.as_mut_ptr(), 0, z.len());
             }
         }
         k = next;
@@ -1634,6 +1681,49 @@ mod tests {
         assert!(a.particles.force == b.particles.force && a.particles.torque == b.particles.torque);
     }
 
+    /// `acc_zero` holds only while every pair sum is zero (the pair loop then skips zeroing its
+    /// bands), whatever the order of steps, deferred steps, lone pair loops and rebuilds: the
+    /// run is bit for bit the one whose pair loop always zeroes its bands first.
+    #[test]
+    fn the_sums_are_zero_whenever_they_are_said_to_be() {
+        let (mut w, mut always) = (pile_world(), pile_world());
+        w.set_threads(2);
+        always.always_zero_bands = true;
+        let mut zero_seen = 0;
+        for s in 0..200 {
+            for w in [&mut w, &mut always] {
+                match s % 10 {
+                    0 | 4 | 7 => {
+                        w.step();
+                    }
+                    1 | 2 | 8 => {
+                        w.step_deferring_kick();
+                    }
+                    3 => {
+                        w.pair_forces();
+                        w.pair_forces();
+                    }
+                    5 => {
+                        w.rebuild();
+                    }
+                    6 => {
+                        w.pair_forces();
+                        w.rebuild();
+                    }
+                    _ => w.complete_kick(),
+                }
+            }
+            assert!(
+                !w.acc_zero || w.acc.iter().all(|s| *s == PairSum::zero()),
+                "op {s}"
+            );
+            let saved = |w: &World| serde_json::to_string(&w.export()).expect("a state");
+            assert!(saved(&w) == saved(&always), "op {s}");
+            zero_seen += w.acc_zero as usize;
+        }
+        assert!(zero_seen > 20, "{zero_seen}");
+    }
+
     /// The list as stored (per part of the pair loop, its near pairs, then its far ones) gives
     /// bit for bit the forces, torques and springs of the same list in plain CSR order while no
     /// far pair touches: the far pairs' exact zeros change no sum.
@@ -1733,7 +1823,19 @@ mod tests {
             let (mut fo, mut to) = (vec![Vector::zeros(); r.len()], vec![ang_zero(); r.len()]);
             let view = SharedMut::new(&mut acc);
             // SAFETY: nothing else touches `acc` meanwhile.
-            unsafe { sum_bands(&view, n, &bands, r.clone(), &mut fo, &mut to) };
+            unsafe { sum_bands(&view, n, &bands, r.clone(), &mut fo, &mut to, false) };
+            // Consuming them gives the same sums and leaves the bands read zero.
+            let mut eaten = acc.clone();
+            let (mut fo2, mut to2) = (fo.clone(), to.clone());
+            let view = SharedMut::new(&mut eaten);
+            // SAFETY: nothing else touches `eaten` meanwhile.
+            unsafe { sum_bands(&view, n, &bands, r.clone(), &mut fo2, &mut to2, true) };
+            assert!(fo2 == fo && to2 == to);
+            for (q, b) in bands.iter().enumerate() {
+                for k in b.start.max(r.start)..b.end.min(r.end) {
+                    assert!(eaten[q * n + k] == PairSum::zero(), "part {q}, slot {k}");
+                }
+            }
             for (m, i) in r.clone().enumerate() {
                 let (mut f, mut t) = (Vector::zeros(), ang_zero());
                 for (q, b) in bands.iter().enumerate() {
