@@ -360,9 +360,10 @@ impl World {
     /// hand-off between the threads) fewer per step. The wall contacts themselves are made with
     /// the pair loop, in the step.
     ///
-    /// Until the next step the velocities are then the half-step ones and the forces and
-    /// torques those of the step before (positions, wall springs and wall forces, and
-    /// everything else are final): call it only when nothing reads or changes velocities or
+    /// Until the next step the velocities are then the half-step ones and the particles'
+    /// forces and torques stale (those of the last step not deferred: the kick-drift adds the
+    /// forces up into a block buffer and does not store them); positions, wall springs, wall
+    /// forces and everything else are final: call it only when nothing reads or changes velocities or
     /// forces before the next step, or call [`World::complete_kick`] first. [`World::export`]
     /// and [`World::rebuild`] make a due pass themselves; a particle added meanwhile has none.
     pub fn step_deferring_kick(&mut self) -> usize {
@@ -1112,7 +1113,7 @@ struct DriftView {
     v: SharedMut<Vector>,
     rot: SharedMut<AngVector>,
     om: SharedMut<AngVector>,
-    /// Forces (N) and torques (N m): read, and first added up where the last pass is due.
+    /// Forces (N) and torques (N m), read where no pass is due (else they are added up anew).
     f: SharedMut<Vector>,
     t: SharedMut<AngVector>,
     /// The last evaluation's forces as the pair loop left them.
@@ -1140,47 +1141,56 @@ impl DriftView {
     /// sums.
     unsafe fn run(&self, r: Range<usize>) -> (bool, Real) {
         let mut report = (false, Real::INFINITY);
-        let mut take = |s: Range<usize>, before: Option<(Vector, Real)>| {
-            let (moved, lowest) = self.drift(s, before);
+        let mut take = |(moved, lowest): (bool, Real)| {
             report = (report.0 | moved, report.1.min(lowest));
         };
         match self.due {
             Some(k) => {
                 // The slots with a pass due come first (particles added since come after).
+                // Their forces are added up into a block buffer, not stored: until the next
+                // step's own pass (or `complete_kick`) nothing reads them.
                 let cut = k.n.clamp(r.start, r.end);
                 let mut cand = self.sums_of.candidates(r.start..cut);
+                let mut f = [Vector::zeros(); UPDATE_BLOCK];
+                let mut t = [ang_zero(); UPDATE_BLOCK];
                 for a in (r.start..cut).step_by(UPDATE_BLOCK) {
                     let e = (a + UPDATE_BLOCK).min(cut);
-                    cand = self
-                        .sums_of
-                        .add_up(a..e, cand, self.f.range(a..e), self.t.range(a..e));
-                    take(a..e, Some((k.gravity, k.dt)));
+                    let (f, t) = (&mut f[..e - a], &mut t[..e - a]);
+                    cand = self.sums_of.add_up(a..e, cand, f, t);
+                    take(self.drift(a..e, Some((f, t)), Some((k.gravity, k.dt))));
                 }
-                take(cut..r.end, None);
+                take(self.drift(cut..r.end, None, None));
             }
-            None => take(r, None),
+            None => take(self.drift(r, None, None)),
         }
         report
     }
 
-    /// [`integrator::verlet_kick_drift_run`] over the slots `s` (with the half-kick due, whose
-    /// forces are added up).
+    /// [`integrator::verlet_kick_drift_run`] over the slots `s` (with the half-kick due), with
+    /// the forces (N) and torques (N m) given, or else the particles' own.
     ///
     /// # Safety
     /// As [`DriftView::run`].
     #[inline(always)]
-    unsafe fn drift(&self, s: Range<usize>, before: Option<(Vector, Real)>) -> (bool, Real) {
+    unsafe fn drift(
+        &self,
+        s: Range<usize>,
+        forces: Option<(&[Vector], &[AngVector])>,
+        before: Option<(Vector, Real)>,
+    ) -> (bool, Real) {
         if s.is_empty() {
             return (false, Real::INFINITY);
         }
+        let (force, torque) =
+            forces.unwrap_or_else(|| (self.f.get(s.clone()), self.t.get(s.clone())));
         let rep = integrator::verlet_kick_drift_run(
             VerletRun {
                 x: self.x.range(s.clone()),
                 v: self.v.range(s.clone()),
                 rot: self.rot.range(s.clone()),
                 omega: self.om.range(s.clone()),
-                force: self.f.get(s.clone()),
-                torque: self.t.get(s.clone()),
+                force,
+                torque,
                 inv_mass: self.im.get(s.clone()),
                 inv_inertia: self.ii.get(s.clone()),
             },
