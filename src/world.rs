@@ -1511,8 +1511,11 @@ fn wall_contacts(
         }
         return (f, t);
     }
-    let mut out = [WallSpring::NONE; MAX_WALL_CONTACTS];
-    let mut recs = [WallForce::NONE; MAX_WALL_CONTACTS];
+    // The old springs, copied whole (stored a step ago), while the new ones are written in
+    // place field by field: an array built on the stack and copied whole was read back with
+    // wider loads than its stores, which cannot forward (13 % of the wall contacts' time).
+    let old = *springs;
+    let mut rec = rec;
     let mut no = 0;
     for a in 0..nh {
         let (w, h) = (hits[a].0, hits[a].1.unwrap());
@@ -1543,7 +1546,7 @@ fn wall_contacts(
                 continue;
             }
         }
-        let mut spring = springs
+        let mut spring = old
             .iter()
             .find(|s| s.wall == w as u32)
             .map(|s| s.spring)
@@ -1555,22 +1558,26 @@ fn wall_contacts(
         let cf = contact_force(law, &h.n, overlap, &vc, eta, &mut spring, dt);
         f += cf.force;
         t += tangent_torque(cf.ft, &h.n) * r;
-        out[no] = WallSpring {
+        springs[no] = WallSpring {
             wall: w as u32,
             spring,
         };
-        recs[no] = WallForce {
-            wall: w as u32,
-            s: h.s,
-            force: -cf.force,
-            normal: cf.force.dot(&h.n),
-            shear: -cf.force.dot(&wall.t),
-        };
+        if let Some(rec) = rec.as_mut() {
+            rec[no] = WallForce {
+                wall: w as u32,
+                s: h.s,
+                force: -cf.force,
+                normal: cf.force.dot(&h.n),
+                shear: -cf.force.dot(&wall.t),
+            };
+        }
         no += 1;
     }
-    *springs = out;
-    if let Some(rec) = rec {
-        *rec = recs;
+    for k in no..MAX_WALL_CONTACTS {
+        springs[k] = WallSpring::NONE;
+        if let Some(rec) = rec.as_mut() {
+            rec[k] = WallForce::NONE;
+        }
     }
     (f, t)
 }
