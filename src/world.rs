@@ -535,8 +535,8 @@ impl World {
     /// of threads, and no thread waits on another's particles.
     ///
     /// Each thread then takes the wall contacts (eq. 11-17) of the particles of its span that
-    /// may touch a wall, into [`World::wall_f`]: they read what the pair loop reads, and so
-    /// need no loop of their own.
+    /// may touch a wall, into the world's per-particle wall forces: they read what the pair
+    /// loop reads, and so need no loop of their own.
     pub fn pair_forces(&mut self) {
         // (A pass still due reads the sums this overwrites.)
         self.complete_kick();
