@@ -262,10 +262,24 @@ fn kick_drift_body(
         &x_ref[..m],
     );
     let x = r.x;
-    // Two loops, so that neither branches inside.
-    if let Some((g0, dt0)) = before {
-        for k in 0..m {
-            verlet_kick(&mut v[k], &mut om[k], f[k] * im[k] + g0, t[k] * ii[k], dt0);
+    // One loop each way (a constant parameter), so that neither branches inside.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn run<const BEFORE: bool>(
+        (x, v, rot, om): (
+            &mut [Vector],
+            &mut [Vector],
+            &mut [AngVector],
+            &mut [AngVector],
+        ),
+        (f, t, im, ii): (&[Vector], &[AngVector], &[Real], &[Real]),
+        (g, dt): (Vector, Real),
+        (g0, dt0): (Vector, Real),
+    ) {
+        for k in 0..x.len() {
+            if BEFORE {
+                verlet_kick(&mut v[k], &mut om[k], f[k] * im[k] + g0, t[k] * ii[k], dt0);
+            }
             let acc = f[k] * im[k] + g;
             let alpha = t[k] * ii[k];
             verlet_kick_drift(
@@ -278,20 +292,11 @@ fn kick_drift_body(
                 dt,
             );
         }
-    } else {
-        for k in 0..m {
-            let acc = f[k] * im[k] + g;
-            let alpha = t[k] * ii[k];
-            verlet_kick_drift(
-                &mut x[k],
-                &mut v[k],
-                &mut rot[k],
-                &mut om[k],
-                acc,
-                alpha,
-                dt,
-            );
-        }
+    }
+    let (state, forces) = ((&mut *x, &mut *v, &mut *rot, &mut *om), (f, t, im, ii));
+    match before {
+        Some(due) => run::<true>(state, forces, (g, dt), due),
+        None => run::<false>(state, forces, (g, dt), (g, 0.0)),
     }
     drift_report(x, xr, limit2)
 }

@@ -691,42 +691,30 @@ impl World {
     fn update_view(&mut self, update: bool) -> UpdateView {
         let integ = self.integrator;
         let sums_of = self.sums_view();
-        let p = &mut self.particles;
-        UpdateView {
-            x: SharedMut::new(&mut p.pos),
-            v: SharedMut::new(&mut p.vel),
-            rot: SharedMut::new(&mut p.rot),
-            om: SharedMut::new(&mut p.omega),
-            px: SharedMut::new(&mut p.prev_pos),
-            pv: SharedMut::new(&mut p.prev_vel),
-            prot: SharedMut::new(&mut p.prev_rot),
-            pom: SharedMut::new(&mut p.prev_omega),
-            fo: SharedMut::new(&mut p.force),
-            to: SharedMut::new(&mut p.torque),
-            im: SharedMut::new(&mut p.inv_mass),
-            ii: SharedMut::new(&mut p.inv_inertia),
-            xb: SharedMut::new(&mut p.pos_at_build),
-            sums_of,
-            integ,
-            dt: self.dt,
-            g: self.gravity,
-            first_two_step: !self.two_step_started,
-            half_skin2: (0.5 * self.nl.skin).powi(2),
-            kick: update && integ.is_verlet(),
-            two_step: update && !integ.is_verlet(),
-        }
+        let mut u = UpdateView::over(&mut self.particles, sums_of, integ, self.dt, self.gravity);
+        u.first_two_step = !self.two_step_started;
+        u.half_skin2 = (0.5 * self.nl.skin).powi(2);
+        (u.kick, u.two_step) = (update && integ.is_verlet(), update && !integ.is_verlet());
+        u
     }
 
-    /// The last evaluation's forces as the pair loop left them.
+    /// The last evaluation's forces as the pair loop left them, consumed (zeroed) as they
+    /// are added up.
     fn sums_view(&mut self) -> Sums {
+        let acc = SharedMut::new(&mut self.acc);
+        self.sums_read(acc, true)
+    }
+
+    /// [`World::sums_view`] with the sums' view given: only `acc` is ever written through.
+    fn sums_read(&self, acc: SharedMut<PairSum>, clear: bool) -> Sums {
         Sums {
-            acc: SharedMut::new(&mut self.acc),
-            clear: true,
-            part_slots: SharedMut::new(&mut self.part_slots),
-            wall_candidates: SharedMut::new(&mut self.wall_candidates),
-            wall_mask: SharedMut::new(&mut self.wall_mask),
-            wall_f: SharedMut::new(&mut self.wall_f),
-            wall_t: SharedMut::new(&mut self.wall_t),
+            acc,
+            clear,
+            part_slots: SharedMut::read_only(&self.part_slots),
+            wall_candidates: SharedMut::read_only(&self.wall_candidates),
+            wall_mask: SharedMut::read_only(&self.wall_mask),
+            wall_f: SharedMut::read_only(&self.wall_f),
+            wall_t: SharedMut::read_only(&self.wall_t),
         }
     }
 
@@ -839,38 +827,9 @@ impl World {
         if let Some(k) = self.pending_kick {
             // The state as after `World::step`: the pass due, made as `complete_kick` makes it.
             let n = k.n.min(particles.len());
-            let p = &mut particles;
-            let u = UpdateView {
-                x: SharedMut::new(&mut p.pos),
-                v: SharedMut::new(&mut p.vel),
-                rot: SharedMut::new(&mut p.rot),
-                om: SharedMut::new(&mut p.omega),
-                px: SharedMut::new(&mut p.prev_pos),
-                pv: SharedMut::new(&mut p.prev_vel),
-                prot: SharedMut::new(&mut p.prev_rot),
-                pom: SharedMut::new(&mut p.prev_omega),
-                fo: SharedMut::new(&mut p.force),
-                to: SharedMut::new(&mut p.torque),
-                im: SharedMut::new(&mut p.inv_mass),
-                ii: SharedMut::new(&mut p.inv_inertia),
-                xb: SharedMut::new(&mut p.pos_at_build),
-                sums_of: Sums {
-                    acc: SharedMut::read_only(&self.acc),
-                    clear: false,
-                    part_slots: SharedMut::read_only(&self.part_slots),
-                    wall_candidates: SharedMut::read_only(&self.wall_candidates),
-                    wall_mask: SharedMut::read_only(&self.wall_mask),
-                    wall_f: SharedMut::read_only(&self.wall_f),
-                    wall_t: SharedMut::read_only(&self.wall_t),
-                },
-                integ: self.integrator,
-                dt: k.dt,
-                g: k.gravity,
-                first_two_step: false,
-                half_skin2: 0.0,
-                kick: true,
-                two_step: false,
-            };
+            let sums = self.sums_read(SharedMut::read_only(&self.acc), false);
+            let mut u = UpdateView::over(&mut particles, sums, self.integrator, k.dt, k.gravity);
+            u.kick = true;
             // SAFETY: the views write only the copy, and read the world's sums.
             unsafe { u.run(0..n) };
         }
@@ -1308,6 +1267,34 @@ struct UpdateView {
 }
 
 impl UpdateView {
+    /// A view of the particles `p` that adds up the forces of `sums_of` and updates nothing
+    /// (set `kick` or `two_step`, with `first_two_step` and `half_skin2`, for an update).
+    fn over(p: &mut Particles, sums_of: Sums, integ: Integrator, dt: Real, g: Vector) -> Self {
+        UpdateView {
+            x: SharedMut::new(&mut p.pos),
+            v: SharedMut::new(&mut p.vel),
+            rot: SharedMut::new(&mut p.rot),
+            om: SharedMut::new(&mut p.omega),
+            px: SharedMut::new(&mut p.prev_pos),
+            pv: SharedMut::new(&mut p.prev_vel),
+            prot: SharedMut::new(&mut p.prev_rot),
+            pom: SharedMut::new(&mut p.prev_omega),
+            fo: SharedMut::new(&mut p.force),
+            to: SharedMut::new(&mut p.torque),
+            im: SharedMut::new(&mut p.inv_mass),
+            ii: SharedMut::new(&mut p.inv_inertia),
+            xb: SharedMut::new(&mut p.pos_at_build),
+            sums_of,
+            integ,
+            dt,
+            g,
+            first_two_step: false,
+            half_skin2: 0.0,
+            kick: false,
+            two_step: false,
+        }
+    }
+
     /// The particle loop over the slots `r`, block by block: for a two-step scheme whether one
     /// moved more than half the skin, and the lowest height (m).
     ///
