@@ -278,7 +278,7 @@ impl Scene {
     }
 
     /// [`Scene::step`] with the world's [`World::step_deferring_kick`]: for a step after which
-    /// nothing reads the velocities before the next one.
+    /// nothing reads the velocities or forces before the next one.
     pub fn step_deferring_kick(&mut self) {
         self.step_with(true);
     }
