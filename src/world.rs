@@ -150,7 +150,7 @@ pub struct World {
     /// Per span, whether a particle moved more than half the skin.
     span_flags: Vec<bool>,
     /// The last step's last pass (forces added up, second half-kick), when it was left to the
-    /// next kick-drift ([`World::step_deferring_kick`].
+    /// next kick-drift ([`World::step_deferring_kick`]).
     pending_kick: Option<PendingKick>,
     /// Per particle slot, the force (N) and torque (N m) of its wall contacts at the last
     /// evaluation (eq. 11-17); set for the particles that may touch a wall (the
@@ -463,9 +463,9 @@ impl World {
         }
     }
 
-    /// Pair loop, then the particle loop (gather, walls, gravity, integrator update when
-    /// `update` is set).
-    /// `defer_kick`: see [`World::step_deferring_kick`].
+    /// Pair loop (with the wall contacts), then the particle loop (the forces added up,
+    /// gravity, the integrator's update when `update` is set), or with `defer_kick` (velocity
+    /// Verlet) the particle loop left due ([`World::step_deferring_kick`]).
     fn evaluate_forces(&mut self, update: bool, defer_kick: bool) {
         self.pair_forces();
         if update && defer_kick && self.integrator.is_verlet() {
@@ -639,6 +639,12 @@ impl World {
     /// The particle loop: the forces added up (the pair sums and the wall contacts of the last
     /// pair loop, [`World::pair_forces`]), and the integrator's update when `update`.
     fn particle_passes(&mut self, update: bool) {
+        if self.pending_kick.is_some() {
+            // The pass left due is this loop with the kick, on the sums it would read (adding
+            // them up again would find them zeroed, and the pass would stay due): made instead.
+            self.complete_kick();
+            return;
+        }
         let n = self.particles.len();
         self.prepare_particle_loop();
         let u = self.update_view(update);
@@ -924,6 +930,12 @@ impl World {
     }
 }
 
+/// The entries of the ascending slot list `list` that lie in `r` (a sub-slice).
+fn slots_in(list: &[u32], r: Range<usize>) -> &[u32] {
+    &list[list.partition_point(|&i| (i as usize) < r.start)
+        ..list.partition_point(|&i| (i as usize) < r.end)]
+}
+
 /// The forces of the last evaluation as the pair loop left them: per part of the pair list its
 /// sums ([`PAIR_PARTS`] bands of slots), and the wall contacts of the particles near a wall
 /// (`World::wall_f`). Adding them up is eq. 3.
@@ -945,9 +957,7 @@ impl Sums {
     /// # Safety
     /// Nothing may write the candidates meanwhile.
     unsafe fn candidates(&self, r: Range<usize>) -> &[u32] {
-        let wc = self.wall_candidates.all();
-        &wc[wc.partition_point(|&i| (i as usize) < r.start)
-            ..wc.partition_point(|&i| (i as usize) < r.end)]
+        slots_in(self.wall_candidates.all(), r)
     }
 
     /// The forces (N) and torques (N m) of the slots `r` into `fo`, `to` (from slot
@@ -1023,9 +1033,7 @@ impl WallView {
     /// No other thread may touch the slots `r` of the written arrays meanwhile, nor write the
     /// particles' positions, velocities, angular velocities, radii or masses.
     unsafe fn run(&self, r: Range<usize>) {
-        let wc = self.wall_candidates.all();
-        let cand = &wc[wc.partition_point(|&i| (i as usize) < r.start)
-            ..wc.partition_point(|&i| (i as usize) < r.end)];
+        let cand = slots_in(self.wall_candidates.all(), r);
         let (x, v, om) = (self.x.all(), self.v.all(), self.om.all());
         let (radius, mass, walls, mask) = (
             self.radius.all(),
@@ -1679,6 +1687,11 @@ mod tests {
         // The state saved meanwhile is the one after the plain step.
         let saved = |w: &World| serde_json::to_string(&w.export()).expect("a state");
         assert!(saved(&b) == saved(&a), "a state saved with the pass due");
+        // The particle loop called with a pass due makes that pass.
+        let mut c = b.clone();
+        c.particle_loop(false);
+        assert!(!c.kick_pending() && saved(&c) == saved(&a));
+        assert!(a.particles.force == c.particles.force && a.particles.vel == c.particles.vel);
         b.complete_kick();
         assert!(!b.kick_pending());
         assert!(a.particles.vel == b.particles.vel && a.particles.omega == b.particles.omega);
