@@ -226,6 +226,11 @@ pub fn verlet_kick_drift_run(
             // SAFETY: the CPU has AVX-512F.
             return unsafe { kick_drift_avx512(r, x_ref, g, dt, limit2, before) };
         }
+        #[cfg(not(feature = "dim3"))]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { avx2::kick_drift(r, x_ref, g, dt, limit2, before) };
+        }
     }
     kick_drift_body(r, x_ref, g, dt, limit2, before)
 }
@@ -299,6 +304,125 @@ fn kick_drift_body(
         None => run::<false>(state, forces, (g, dt), (g, 0.0)),
     }
     drift_report(x, xr, limit2)
+}
+
+/// The 2-D kick-drift with explicit AVX2 lanes, for CPUs without AVX-512: compiled for AVX2,
+/// the particle-by-particle loop vectorises across particles and spends its time interleaving
+/// and de-interleaving the (x, y) pairs (shuffle-bound on the Zen 2 CPUs measured here). Here
+/// the linear part works on the components as they lie, two particles per vector, each
+/// particle's inverse mass repeated across its two components (one shuffle), and the report is
+/// taken from the new positions while they are in registers. The same operations in the same
+/// order per component as [`kick_drift_body`], so bitwise the same results (tested).
+#[cfg(all(target_arch = "x86_64", not(feature = "dim3")))]
+mod avx2 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// As [`kick_drift_body`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn kick_drift(
+        r: VerletRun,
+        x_ref: &[Vector],
+        g: Vector,
+        dt: Real,
+        limit2: Real,
+        before: Option<(Vector, Real)>,
+    ) -> DriftReport {
+        let m = r.x.len();
+        let (x, v, rot, om) = (r.x, &mut r.v[..m], &mut r.rot[..m], &mut r.omega[..m]);
+        let (f, t, im, ii, xr) = (
+            &r.force[..m],
+            &r.torque[..m],
+            &r.inv_mass[..m],
+            &r.inv_inertia[..m],
+            &x_ref[..m],
+        );
+        // Angular part: scalars per particle, a plain loop (it vectorises as it is).
+        let dt0 = before.map(|(_, dt0)| dt0);
+        for k in 0..m {
+            if let Some(dt0) = dt0 {
+                om[k] += t[k] * ii[k] * (0.5 * dt0);
+            }
+            om[k] += t[k] * ii[k] * (0.5 * dt);
+            rot[k] += om[k] * dt;
+        }
+        // Linear part, four particles (two vectors of (x, y, x, y)) at a time.
+        let (xp, vp, fp) = (
+            x.as_mut_ptr() as *mut f64,
+            v.as_mut_ptr() as *mut f64,
+            f.as_ptr() as *const f64,
+        );
+        let rp = xr.as_ptr() as *const f64;
+        let gv = _mm256_setr_pd(g.x, g.y, g.x, g.y);
+        let (g0, h0) = before.map_or((g, 0.0), |(g0, dt0)| (g0, 0.5 * dt0));
+        let g0v = _mm256_setr_pd(g0.x, g0.y, g0.x, g0.y);
+        let (h0v, hv, dtv) = (
+            _mm256_set1_pd(h0),
+            _mm256_set1_pd(0.5 * dt),
+            _mm256_set1_pd(dt),
+        );
+        let lim = _mm256_set1_pd(limit2);
+        let (mut low, mut moved) = (_mm256_set1_pd(Real::INFINITY), _mm256_setzero_pd());
+        let due = before.is_some();
+        let quads = m / 4;
+        // SAFETY: every access is below 4 * quads <= m particles of slices of length m.
+        unsafe {
+            // One pair of particles: (x, y) of particle 2c and 2c + 1 at flat offset 4c.
+            let two = |o: usize, k: usize| {
+                let mi = _mm256_permute4x64_pd::<0x50>(_mm256_castpd128_pd256(_mm_loadu_pd(
+                    im.as_ptr().add(k),
+                )));
+                let fv = _mm256_loadu_pd(fp.add(o));
+                let mut vv = _mm256_loadu_pd(vp.add(o));
+                if due {
+                    let a = _mm256_add_pd(_mm256_mul_pd(fv, mi), g0v);
+                    vv = _mm256_add_pd(vv, _mm256_mul_pd(a, h0v));
+                }
+                let a = _mm256_add_pd(_mm256_mul_pd(fv, mi), gv);
+                vv = _mm256_add_pd(vv, _mm256_mul_pd(a, hv));
+                _mm256_storeu_pd(vp.add(o), vv);
+                let xv = _mm256_add_pd(_mm256_loadu_pd(xp.add(o)), _mm256_mul_pd(vv, dtv));
+                _mm256_storeu_pd(xp.add(o), xv);
+                xv
+            };
+            for q in 0..quads {
+                let (xa, xb) = (two(8 * q, 4 * q), two(8 * q + 4, 4 * q + 2));
+                let da = _mm256_sub_pd(xa, _mm256_loadu_pd(rp.add(8 * q)));
+                let db = _mm256_sub_pd(xb, _mm256_loadu_pd(rp.add(8 * q + 4)));
+                let (sa, sb) = (_mm256_mul_pd(da, da), _mm256_mul_pd(db, db));
+                // dx^2 + dy^2 per particle (in the order 0, 2, 1, 3), as `norm_squared`.
+                let d2 = _mm256_add_pd(_mm256_unpacklo_pd(sa, sb), _mm256_unpackhi_pd(sa, sb));
+                moved = _mm256_or_pd(moved, _mm256_cmp_pd::<_CMP_GT_OQ>(d2, lim));
+                // y < low ? y : low, the select of `drift_report`.
+                low = _mm256_min_pd(_mm256_unpackhi_pd(xa, xb), low);
+            }
+        }
+        // The particles after the last four, one by one.
+        let tail = 4 * quads..m;
+        for k in tail.clone() {
+            if let Some((g0, dt0)) = before {
+                v[k] += (f[k] * im[k] + g0) * (0.5 * dt0);
+            }
+            v[k] += (f[k] * im[k] + g) * (0.5 * dt);
+            x[k] += v[k] * dt;
+        }
+        let (mut lows, mut flags) = ([0.0; 4], [0.0; 4]);
+        // SAFETY: four lanes into four reals.
+        unsafe {
+            _mm256_storeu_pd(lows.as_mut_ptr(), low);
+            _mm256_storeu_pd(flags.as_mut_ptr(), moved);
+        }
+        let rest = drift_report(&x[tail.clone()], &xr[tail], limit2);
+        DriftReport {
+            moved: rest.moved || flags.iter().any(|f| f.to_bits() != 0),
+            lowest: lows
+                .iter()
+                .fold(rest.lowest, |a, &b| if b < a { b } else { a }),
+        }
+    }
 }
 
 /// Whether some `x` lies farther than `sqrt(limit2)` from its `x_ref`, and the lowest `x.y`.
@@ -463,14 +587,47 @@ mod tests {
             let ii: Vec<Real> = (0..m).map(|_| 1.0 + rnd()).collect();
             // Without and with a half-kick due from a step with another dt and gravity.
             let due = [None, Some((Vector::new(0.3, 9.0), 0.8 * dt))];
-            for (limit2, before) in [0.0, 0.3, 10.0]
-                .into_iter()
-                .flat_map(|l| due.map(|d| (l, d)))
-            {
-                let (mut x, mut v, mut rot, mut om) =
-                    (x0.clone(), v0.clone(), rot0.clone(), om0.clone());
-                let rep = verlet_kick_drift_run(
-                    VerletRun {
+            // The limits: none, some and all moved, and just below and at the largest squared
+            // displacement (exactly one particle reported, then none: the report must take
+            // every particle's own displacement).
+            let largest = |before: Option<(Vector, Real)>| {
+                (0..m)
+                    .map(|k| {
+                        let (mut a, mut b, mut c, mut d) = (x0[k], v0[k], rot0[k], om0[k]);
+                        if let Some((g0, dt0)) = before {
+                            verlet_kick(&mut b, &mut d, f[k] * im[k] + g0, t[k] * ii[k], dt0);
+                        }
+                        let (acc, alpha) = (f[k] * im[k] + g, t[k] * ii[k]);
+                        verlet_kick_drift(&mut a, &mut b, &mut c, &mut d, acc, alpha, dt);
+                        (a - x_ref[k]).norm_squared()
+                    })
+                    .fold(0.0, Real::max)
+            };
+            for (limit2, before) in due.into_iter().flat_map(|d| {
+                let top = largest(d);
+                [
+                    0.0,
+                    0.3,
+                    10.0,
+                    top,
+                    f64::from_bits(top.to_bits().max(1) - 1),
+                ]
+                .map(|l| (l, d))
+            }) {
+                // The pass this CPU runs, and the AVX2 one where the CPU has AVX2 (a CPU with
+                // AVX-512 runs another).
+                for variant in 0..2 {
+                    #[cfg(target_arch = "x86_64")]
+                    if variant == 1 && !std::arch::is_x86_feature_detected!("avx2") {
+                        continue;
+                    }
+                    #[cfg(not(target_arch = "x86_64"))]
+                    if variant == 1 {
+                        continue;
+                    }
+                    let (mut x, mut v, mut rot, mut om) =
+                        (x0.clone(), v0.clone(), rot0.clone(), om0.clone());
+                    let run = VerletRun {
                         x: &mut x,
                         v: &mut v,
                         rot: &mut rot,
@@ -479,42 +636,48 @@ mod tests {
                         torque: &t,
                         inv_mass: &im,
                         inv_inertia: &ii,
-                    },
-                    &x_ref,
-                    g,
-                    dt,
-                    limit2,
-                    before,
-                );
-                let mut moved = false;
-                let mut lowest = Real::INFINITY;
-                for k in 0..m {
-                    let (mut a, mut b, mut c, mut d) = (x0[k], v0[k], rot0[k], om0[k]);
-                    if let Some((g0, dt0)) = before {
-                        verlet_kick(&mut b, &mut d, f[k] * im[k] + g0, t[k] * ii[k], dt0);
+                    };
+                    let rep = if variant == 0 {
+                        verlet_kick_drift_run(run, &x_ref, g, dt, limit2, before)
+                    } else {
+                        #[cfg(target_arch = "x86_64")]
+                        // SAFETY: the CPU has AVX2.
+                        unsafe {
+                            avx2::kick_drift(run, &x_ref, g, dt, limit2, before)
+                        }
+                        #[cfg(not(target_arch = "x86_64"))]
+                        unreachable!()
+                    };
+                    let mut moved = false;
+                    let mut lowest = Real::INFINITY;
+                    for k in 0..m {
+                        let (mut a, mut b, mut c, mut d) = (x0[k], v0[k], rot0[k], om0[k]);
+                        if let Some((g0, dt0)) = before {
+                            verlet_kick(&mut b, &mut d, f[k] * im[k] + g0, t[k] * ii[k], dt0);
+                        }
+                        verlet_kick_drift(
+                            &mut a,
+                            &mut b,
+                            &mut c,
+                            &mut d,
+                            f[k] * im[k] + g,
+                            t[k] * ii[k],
+                            dt,
+                        );
+                        assert_eq!(
+                            (a, b, c, d),
+                            (x[k], v[k], rot[k], om[k]),
+                            "m {m}, particle {k}, variant {variant}"
+                        );
+                        moved |= (a - x_ref[k]).norm_squared() > limit2;
+                        lowest = lowest.min(a.y);
                     }
-                    verlet_kick_drift(
-                        &mut a,
-                        &mut b,
-                        &mut c,
-                        &mut d,
-                        f[k] * im[k] + g,
-                        t[k] * ii[k],
-                        dt,
-                    );
                     assert_eq!(
-                        (a, b, c, d),
-                        (x[k], v[k], rot[k], om[k]),
-                        "m {m}, particle {k}"
+                        rep,
+                        DriftReport { moved, lowest },
+                        "m {m}, limit2 {limit2}, {before:?}, variant {variant}"
                     );
-                    moved |= (a - x_ref[k]).norm_squared() > limit2;
-                    lowest = lowest.min(a.y);
                 }
-                assert_eq!(
-                    rep,
-                    DriftReport { moved, lowest },
-                    "m {m}, limit2 {limit2}, {before:?}"
-                );
             }
         }
     }

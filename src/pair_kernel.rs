@@ -4,9 +4,10 @@
 //! One source of physics: `generic` is written against the dimension-generic math of
 //! [`crate::math`] and [`crate::contact::contact_force`], and serves every build. On x86-64
 //! CPUs with AVX-512 the 2-D build also has an explicit eight-lane version of the same
-//! arithmetic, operation for operation (no fused multiply-add, same order), so it gives the same
-//! values as the generic kernel (tested: `lanes_agree_with_the_generic_kernel`); it is chosen
-//! at run time, and `SILOFLOW_SIMD=off` forces the generic one.
+//! arithmetic, operation for operation (no fused multiply-add, same order), and on CPUs with
+//! AVX2 but not AVX-512 a four-lane one, so they give the same values as the generic kernel
+//! (tested: `lanes_agree_with_the_generic_kernel`); the best is chosen at run time, and
+//! `SILOFLOW_SIMD=off` forces the generic one.
 //!
 //! Sums: each touching pair adds its force and torques to its two particles' sums as it comes,
 //! in list order (`add_pair`), in both kernels, so that they add the same sums in the same
@@ -688,6 +689,404 @@ mod lanes {
     }
 }
 
+/// The generic kernel compiled for AVX2 (no other change).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn generic_avx2(
+    inp: &PairInput,
+    a: &[u32],
+    b: &[u32],
+    e: &[Real],
+    out: PairOutput,
+    far_from: usize,
+) {
+    generic(inp, a, b, e, out, far_from)
+}
+
+/// The explicit four-lane 2-D kernel for CPUs with AVX2 but not AVX-512: the arithmetic of
+/// [`lanes`] (itself that of [`super::contact`]) on four lanes, with the same structure (near
+/// blocks software-pipelined, far blocks tested and their touching pairs collected). Its loads
+/// are plain ones, lane by lane: on the AMD Zen 2 CPUs measured here a gather of four doubles
+/// took about four times as long as four loads and a shuffle.
+#[cfg(all(target_arch = "x86_64", not(feature = "dim3")))]
+mod lanes4 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// Four lanes of doubles.
+    type V = __m256d;
+
+    #[inline(always)]
+    unsafe fn neg(x: V) -> V {
+        _mm256_xor_pd(x, _mm256_set1_pd(-0.0))
+    }
+
+    #[inline(always)]
+    unsafe fn abs(x: V) -> V {
+        _mm256_andnot_pd(_mm256_set1_pd(-0.0), x)
+    }
+
+    /// A block of four pairs whose forces are computed but not yet summed: per lane its
+    /// [`PairSum`] records for the first particle, (f_x, f_y, t_i, 0), and for the second,
+    /// (-f_x, -f_y, t_j, 0) (N, N m).
+    #[repr(C, align(32))]
+    struct Pending {
+        to_first: [[f64; 4]; 4],
+        to_second: [[f64; 4]; 4],
+        /// First pair of the block (its lanes are the pairs that follow).
+        k: usize,
+        /// Which of its pairs touch (bit per lane).
+        touch: i32,
+    }
+
+    /// What every block reads: the contact law as lane vectors, and the particle arrays.
+    struct Ctx {
+        /// Normal stiffness k_n (N/m), tangential stiffness k_s (N/m), friction coefficient
+        /// mu (-), time step (s), 1 / k_s (m/N).
+        kn: V,
+        ks: V,
+        mu: V,
+        dt: V,
+        ks_inv: V,
+        /// Whether the tangential sub-model runs ([`ContactLaw::has_friction`]).
+        friction: bool,
+        /// Positions (m), velocities (m/s), as (x, y) pairs; spins (rad/s); radii (m).
+        pos: *const f64,
+        vel: *const f64,
+        omega: *const f64,
+        radius: *const f64,
+    }
+
+    /// The x and y components of a 2-vector array at the slots `s`, per lane: one 16-byte load
+    /// per lane and two shuffles.
+    #[inline(always)]
+    unsafe fn pair_of(base: *const f64, s: [usize; 4]) -> (V, V) {
+        let at = |l: usize| _mm_loadu_pd(base.add(2 * s[l]));
+        let lo = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(0)), at(2));
+        let hi = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(1)), at(3));
+        (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi))
+    }
+
+    /// A scalar array at the slots `s`, per lane.
+    #[inline(always)]
+    unsafe fn one_of(base: *const f64, s: [usize; 4]) -> V {
+        let lo = _mm_loadh_pd(_mm_load_sd(base.add(s[0])), base.add(s[1]));
+        let hi = _mm_loadh_pd(_mm_load_sd(base.add(s[2])), base.add(s[3]));
+        _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
+    }
+
+    /// A block's geometry: relative positions (m), squared distances (m^2), radii (m), and
+    /// which pairs touch (as a lane mask and as bits); after [`reach`], the distances (m) and
+    /// their inverses (1/m).
+    #[derive(Clone, Copy)]
+    struct Apart {
+        dx: V,
+        dy: V,
+        d2: V,
+        sum: V,
+        ri: V,
+        rj: V,
+        mask: V,
+        touch: i32,
+        dist: V,
+        inv: V,
+    }
+
+    /// The distances and their inverses, `sqrt(d2)` and `1 / sqrt(d2)`, as [`super::contact`]
+    /// computes them.
+    #[inline(always)]
+    unsafe fn reach(g: &mut Apart) {
+        g.dist = _mm256_sqrt_pd(g.d2);
+        g.inv = _mm256_div_pd(_mm256_set1_pd(1.0), g.dist);
+    }
+
+    /// The geometry of the pairs of first particles `i` and second particles `j`.
+    #[inline(always)]
+    unsafe fn geometry(c: &Ctx, i: [usize; 4], j: [usize; 4]) -> Apart {
+        let (xi, yi) = pair_of(c.pos, i);
+        let (xj, yj) = pair_of(c.pos, j);
+        let ri = one_of(c.radius, i);
+        let rj = one_of(c.radius, j);
+        let dx = _mm256_sub_pd(xi, xj);
+        let dy = _mm256_sub_pd(yi, yj);
+        let sum = _mm256_add_pd(ri, rj);
+        let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        let mask = _mm256_cmp_pd::<_CMP_LT_OQ>(d2, _mm256_mul_pd(sum, sum));
+        Apart {
+            dx,
+            dy,
+            d2,
+            sum,
+            ri,
+            rj,
+            mask,
+            touch: _mm256_movemask_pd(mask),
+            dist: _mm256_setzero_pd(),
+            inv: _mm256_setzero_pd(),
+        }
+    }
+
+    /// A block's contact forces, [`lanes`]'s arithmetic (that of [`super::contact`]) on four
+    /// lanes: per lane the force on the first particle (N), the torque per unit radius (N) and
+    /// the new spring (m), zero where the pair does not touch.
+    #[inline(always)]
+    unsafe fn forces(
+        c: &Ctx,
+        (i, j): ([usize; 4], [usize; 4]),
+        g: &Apart,
+        e: V,
+        s_old: V,
+    ) -> (V, V, V, V) {
+        let wi = one_of(c.omega, i);
+        let wj = one_of(c.omega, j);
+        let (vxi, vyi) = pair_of(c.vel, i);
+        let (vxj, vyj) = pair_of(c.vel, j);
+        let (dist, inv) = (g.dist, g.inv);
+        let nx = _mm256_mul_pd(g.dx, inv);
+        let ny = _mm256_mul_pd(g.dy, inv);
+        let overlap = _mm256_sub_pd(g.sum, dist);
+        let w = _mm256_add_pd(_mm256_mul_pd(wi, g.ri), _mm256_mul_pd(wj, g.rj));
+        // ang_cross(w, n) = (-w n_y, w n_x); a - (-w) n_y is exactly a + w n_y.
+        let vrx = _mm256_add_pd(_mm256_sub_pd(vxi, vxj), _mm256_mul_pd(w, ny));
+        let vry = _mm256_sub_pd(_mm256_sub_pd(vyi, vyj), _mm256_mul_pd(w, nx));
+        let vn = _mm256_add_pd(_mm256_mul_pd(vrx, nx), _mm256_mul_pd(vry, ny));
+        let fnn = _mm256_sub_pd(_mm256_mul_pd(c.kn, overlap), _mm256_mul_pd(e, vn));
+        let (ft, s_new) = if c.friction {
+            let vt = _mm256_sub_pd(_mm256_mul_pd(nx, vry), _mm256_mul_pd(ny, vrx));
+            let s = _mm256_add_pd(s_old, _mm256_mul_pd(vt, c.dt));
+            let trial = _mm256_mul_pd(neg(s), c.ks);
+            let cap = _mm256_mul_pd(c.mu, abs(fnn));
+            // The clamp of [`lanes`]: max / min keep their second operand when equal (or
+            // either is NaN), as `tangent_cap`'s selects keep `trial`.
+            let cl = _mm256_min_pd(cap, _mm256_max_pd(neg(cap), trial));
+            let slip = _mm256_cmp_pd::<_CMP_GT_OQ>(abs(trial), cap);
+            (
+                cl,
+                _mm256_blendv_pd(s, _mm256_mul_pd(neg(cl), c.ks_inv), slip),
+            )
+        } else {
+            (_mm256_setzero_pd(), s_old)
+        };
+        // F = n F_n + t F_t with t = (-n_y, n_x); torque per unit radius -F_t.
+        let fx = _mm256_sub_pd(_mm256_mul_pd(nx, fnn), _mm256_mul_pd(ny, ft));
+        let fy = _mm256_add_pd(_mm256_mul_pd(ny, fnn), _mm256_mul_pd(nx, ft));
+        let m = g.mask;
+        (
+            _mm256_and_pd(m, fx),
+            _mm256_and_pd(m, fy),
+            _mm256_and_pd(m, neg(ft)),
+            _mm256_and_pd(m, s_new),
+        )
+    }
+
+    /// The four records (x_l, y_l, z_l, 0) of the lane vectors x, y, z, stored to `out`.
+    #[inline(always)]
+    unsafe fn records(x: V, y: V, z: V, out: &mut [[f64; 4]; 4]) {
+        let zero = _mm256_setzero_pd();
+        let (a, b) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
+        let (cz, dz) = (_mm256_unpacklo_pd(z, zero), _mm256_unpackhi_pd(z, zero));
+        _mm256_store_pd(out[0].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(a, cz));
+        _mm256_store_pd(out[1].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(b, dz));
+        _mm256_store_pd(out[2].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(a, cz));
+        _mm256_store_pd(out[3].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(b, dz));
+    }
+
+    /// A block's records into `p` (-f as f with the sign bit flipped: acc + (-f) is acc - f
+    /// exactly).
+    #[inline(always)]
+    unsafe fn fill(p: &mut Pending, (fx, fy, tq): (V, V, V), g: &Apart) {
+        let (ti, tj) = (_mm256_mul_pd(tq, g.ri), _mm256_mul_pd(tq, g.rj));
+        records(fx, fy, ti, &mut p.to_first);
+        records(neg(fx), neg(fy), tj, &mut p.to_second);
+        p.touch = g.touch;
+    }
+
+    /// Adds a block's pairs to the sums, in list order, one 32-byte addition per particle and
+    /// pair (as [`add_pair`]); lane `l` is pair `pair(l)`; lanes that do not touch add exact
+    /// zeros (see [`lanes`]).
+    ///
+    /// # Safety
+    /// See [`PairKernel`]; every slot of the block minus `s0` indexes `acc`.
+    #[inline(always)]
+    unsafe fn add_lanes(
+        p: &Pending,
+        pair: impl Fn(usize) -> usize,
+        (first, second): (&[u32], &[u32]),
+        acc: *mut PairSum,
+        s0: usize,
+    ) {
+        if p.touch == 0 {
+            return;
+        }
+        for l in 0..4 {
+            let k = pair(l);
+            let i = *first.get_unchecked(k) as usize;
+            let j = *second.get_unchecked(k) as usize;
+            let a = acc.add(i - s0) as *mut f64;
+            let add = _mm256_load_pd(p.to_first[l].as_ptr());
+            _mm256_store_pd(a, _mm256_add_pd(_mm256_load_pd(a), add));
+            let b = acc.add(j - s0) as *mut f64;
+            let add = _mm256_load_pd(p.to_second[l].as_ptr());
+            _mm256_store_pd(b, _mm256_add_pd(_mm256_load_pd(b), add));
+        }
+    }
+
+    /// The slots of pairs `k(0..4)`.
+    #[inline(always)]
+    unsafe fn slots(list: &[u32], k: impl Fn(usize) -> usize) -> [usize; 4] {
+        std::array::from_fn(|l| *list.get_unchecked(k(l)) as usize)
+    }
+
+    /// Four pairs at a time, as [`lanes`]'s kernel takes eight: the near pairs block by block
+    /// (the previous block's sums added after this block's arithmetic), the far pairs tested
+    /// and their touching ones collected, in list order, into blocks of four; the tail through
+    /// the scalar code. The same values as the generic kernel (tested).
+    ///
+    /// # Safety
+    /// See [`PairKernel`]; the CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn kernel(
+        inp: &PairInput,
+        first: &[u32],
+        second: &[u32],
+        eta: &[Real],
+        out: PairOutput,
+        far_from: usize,
+    ) {
+        let len = check_lengths(first, second, eta, &out);
+        let (acc, s0) = (out.acc, out.slot0);
+        let (spring, mut force) = (out.spring, out.force);
+        let law = inp.law;
+        // SAFETY: all slots were checked by the caller; block loads stay below `len`, and the
+        // collected pair indices are below `len`.
+        unsafe {
+            let c = Ctx {
+                kn: _mm256_set1_pd(law.kn),
+                ks: _mm256_set1_pd(law.ks),
+                mu: _mm256_set1_pd(law.mu),
+                dt: _mm256_set1_pd(inp.dt),
+                ks_inv: _mm256_set1_pd(1.0 / law.ks),
+                friction: law.has_friction(),
+                pos: inp.pos.as_ptr() as *const f64,
+                vel: inp.vel.as_ptr() as *const f64,
+                omega: inp.omega.as_ptr(),
+                radius: inp.radius.as_ptr(),
+            };
+            let mut pending = Pending {
+                to_first: [[0.0; 4]; 4],
+                to_second: [[0.0; 4]; 4],
+                k: 0,
+                touch: 0,
+            };
+            let list = (first, second);
+            let ap = acc.as_mut_ptr();
+            let sp = spring.as_mut_ptr();
+            let keep = |force: &mut Option<&mut [Vector]>, k: [usize; 4], fx: V, fy: V| {
+                if let Some(force) = force.as_mut() {
+                    let (mut x, mut y) = ([0.0; 4], [0.0; 4]);
+                    _mm256_storeu_pd(x.as_mut_ptr(), fx);
+                    _mm256_storeu_pd(y.as_mut_ptr(), fy);
+                    for l in 0..4 {
+                        force[k[l]] = Vector::new(x[l], y[l]);
+                    }
+                }
+            };
+            let near_end = far_from.min(len) / 4 * 4;
+            let mut k = 0;
+            // The next near block with a touching pair from pair `k` on (the springs of those
+            // without zeroed), its square roots and divisions issued: the near loop takes the
+            // next block's before this block's forces, so that their long latency overlaps
+            // this block's work (they had stalled the loop).
+            let next = |k: &mut usize, force: &mut Option<&mut [Vector]>| {
+                while *k < near_end {
+                    let b = *k;
+                    *k += 4;
+                    let (i, j) = (slots(first, |l| b + l), slots(second, |l| b + l));
+                    let mut g = geometry(&c, i, j);
+                    if g.touch == 0 {
+                        std::slice::from_raw_parts_mut(sp.add(b), 4).fill(TANGENT_ZERO);
+                        if let Some(force) = force.as_mut() {
+                            force[b..b + 4].fill(Vector::zeros());
+                        }
+                        continue;
+                    }
+                    reach(&mut g);
+                    return Some((b, i, j, g));
+                }
+                None
+            };
+            // The near pairs, block by block.
+            let mut cur = next(&mut k, &mut force);
+            while let Some((b, i, j, g)) = cur {
+                cur = next(&mut k, &mut force);
+                let e = _mm256_loadu_pd(eta.as_ptr().add(b));
+                let s_old = _mm256_loadu_pd(sp.add(b));
+                let (fx, fy, tq, s_new) = forces(&c, (i, j), &g, e, s_old);
+                _mm256_storeu_pd(sp.add(b), s_new);
+                keep(&mut force, std::array::from_fn(|l| b + l), fx, fy);
+                // The previous block's sums, added now that this block's arithmetic is issued
+                // (software pipelining; the sums keep their order).
+                add_lanes(&pending, |l| pending.k + l, list, ap, s0);
+                fill(&mut pending, (fx, fy, tq), &g);
+                pending.k = b;
+            }
+            // The far pairs: each block tested, its touching pairs collected (in list order,
+            // in a ring of 8) and computed four at a time; the springs (and forces) of the
+            // others are zeroed. The pending block is added before a collected one.
+            let mut got = [0usize; 8];
+            let (mut head, mut n_got) = (0usize, 0usize);
+            while k + 4 <= len {
+                let (i, j) = (slots(first, |l| k + l), slots(second, |l| k + l));
+                let g = geometry(&c, i, j);
+                let touch = g.touch;
+                // The springs of the pairs that do not touch zeroed, the others kept (a select,
+                // not a branch per lane).
+                _mm256_storeu_pd(sp.add(k), _mm256_and_pd(g.mask, _mm256_loadu_pd(sp.add(k))));
+                if let Some(force) = force.as_mut() {
+                    // (The touching ones are written when they are computed.)
+                    force[k..k + 4].fill(Vector::zeros());
+                }
+                let mut t = touch;
+                while t != 0 {
+                    got[(head + n_got) % 8] = k + t.trailing_zeros() as usize;
+                    (n_got, t) = (n_got + 1, t & (t - 1));
+                }
+                k += 4;
+                if n_got < 4 {
+                    continue;
+                }
+                let idx: [usize; 4] = std::array::from_fn(|l| got[(head + l) % 8]);
+                (head, n_got) = ((head + 4) % 8, n_got - 4);
+                let (i, j) = (slots(first, |l| idx[l]), slots(second, |l| idx[l]));
+                let mut g = geometry(&c, i, j);
+                reach(&mut g);
+                let e = one_of(eta.as_ptr(), idx);
+                let s_old = one_of(sp, idx);
+                let (fx, fy, tq, s_new) = forces(&c, (i, j), &g, e, s_old);
+                let mut s = [0.0; 4];
+                _mm256_storeu_pd(s.as_mut_ptr(), s_new);
+                for l in 0..4 {
+                    *sp.add(idx[l]) = s[l];
+                }
+                keep(&mut force, idx, fx, fy);
+                add_lanes(&pending, |l| pending.k + l, list, ap, s0);
+                fill(&mut pending, (fx, fy, tq), &g);
+                add_lanes(&pending, |l| idx[l], list, ap, s0);
+                pending.touch = 0;
+            }
+            add_lanes(&pending, |l| pending.k + l, list, ap, s0);
+            // Left: the collected pairs short of a block, then the tail, in list order.
+            for l in 0..n_got {
+                let kc = got[(head + l) % 8];
+                one_pair(inp, first, second, eta, kc, spring, &mut force, acc, s0);
+            }
+            for k in k..len {
+                one_pair(inp, first, second, eta, k, spring, &mut force, acc, s0);
+            }
+        }
+    }
+}
+
 /// The kernel this CPU runs best (detected once), or the one `SILOFLOW_SIMD` names.
 pub(crate) fn for_this_cpu() -> PairKernel {
     static K: std::sync::OnceLock<PairKernel> = std::sync::OnceLock::new();
@@ -695,13 +1094,28 @@ pub(crate) fn for_this_cpu() -> PairKernel {
 }
 
 /// A kernel by name: "off" (generic, baseline instructions), "avx512-generic" (generic,
-/// compiled for AVX-512), "avx512" (explicit lanes, 2-D), or anything else for the best this
-/// CPU and build have. A name the CPU cannot run falls back to "off".
+/// compiled for AVX-512), "avx512" (eight explicit lanes, 2-D), "avx2-generic" (generic,
+/// compiled for AVX2), "avx2" (four explicit lanes, 2-D), or anything else for the best this
+/// CPU and build have (AVX-512, else AVX2, else baseline). A name the CPU cannot run falls back
+/// to "off".
 pub(crate) fn named(name: &str) -> PairKernel {
     #[cfg(target_arch = "x86_64")]
     {
         if !std::arch::is_x86_feature_detected!("avx512f") {
-            return generic;
+            if !std::arch::is_x86_feature_detected!("avx2") {
+                return generic;
+            }
+            // SAFETY (below): the CPU has AVX2.
+            let gen2: PairKernel = generic_avx2;
+            #[cfg(not(feature = "dim3"))]
+            let best: PairKernel = lanes4::kernel;
+            #[cfg(feature = "dim3")]
+            let best: PairKernel = gen2;
+            return match name {
+                "off" | "avx512-generic" | "avx512" => generic,
+                "avx2-generic" => gen2,
+                _ => best,
+            };
         }
         // SAFETY (below): the CPU has AVX-512F.
         let gen512: PairKernel = generic_avx512;
@@ -709,9 +1123,15 @@ pub(crate) fn named(name: &str) -> PairKernel {
         let best: PairKernel = lanes::kernel;
         #[cfg(feature = "dim3")]
         let best: PairKernel = gen512;
+        // SAFETY (below): a CPU with AVX-512F has AVX2 (checked all the same).
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
         match name {
             "off" => generic,
             "avx512-generic" => gen512,
+            #[cfg(not(feature = "dim3"))]
+            "avx2" if avx2 => lanes4::kernel,
+            "avx2-generic" if avx2 => generic_avx2,
+            "avx2" | "avx2-generic" => generic,
             _ => best,
         }
     }
@@ -905,7 +1325,7 @@ pub(crate) mod tests {
             // Where the far pairs begin is a hint for the lane kernel: every pair collected
             // (0), a third, none (the whole list, or more).
             let fars: [fn(usize) -> usize; 4] = [|_| 0, |len| len / 3, |len| len, |_| usize::MAX];
-            for name in ["avx512-generic", "avx512", "best"] {
+            for name in ["avx512-generic", "avx512", "avx2-generic", "avx2", "best"] {
                 for (f, far) in fars.iter().enumerate() {
                     assert!(
                         run(named(name), (p, nl), law, *far, true) == plain,
