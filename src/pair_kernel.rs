@@ -36,6 +36,18 @@ pub(crate) struct PairInput<'a> {
     pub omega: &'a [AngVector],
     /// Particle radii (m).
     pub radius: &'a [Real],
+    /// Per pair of the lists given to the kernel, `(r_i + r_j)^2` (m^2), computed as the
+    /// kernels compute it, or empty. The AVX2 kernel's far-pair test reads it instead of the
+    /// two radii (fewer loads per block; the same comparison).
+    pub reach2: &'a [Real],
+}
+
+/// `(r_i + r_j)^2` (m^2), as the kernels compute it before comparing it with the squared
+/// distance.
+#[inline(always)]
+pub(crate) fn reach2(ri: Real, rj: Real) -> Real {
+    let sum = ri + rj;
+    sum * sum
 }
 
 /// One particle's sums of pair forces and torques, in one record: in 2-D (f_x, f_y, t, 0),
@@ -826,6 +838,18 @@ mod lanes4 {
         }
     }
 
+    /// Which pairs of first particles `i` and second particles `j` touch (a lane mask), given
+    /// their `reach2` (m^2): the comparison of [`geometry`] without the radii's loads.
+    #[inline(always)]
+    unsafe fn far_test(c: &Ctx, i: [usize; 4], j: [usize; 4], reach2: V) -> V {
+        let (xi, yi) = pair_of(c.pos, i);
+        let (xj, yj) = pair_of(c.pos, j);
+        let dx = _mm256_sub_pd(xi, xj);
+        let dy = _mm256_sub_pd(yi, yj);
+        let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        _mm256_cmp_pd::<_CMP_LT_OQ>(d2, reach2)
+    }
+
     /// A block's contact forces, [`lanes`]'s arithmetic (that of [`super::contact`]) on four
     /// lanes: per lane the force on the first particle (N), the torque per unit radius (N) and
     /// the new spring (m), zero where the pair does not touch.
@@ -1035,13 +1059,18 @@ mod lanes4 {
             // others are zeroed. The pending block is added before a collected one.
             let mut got = [0usize; 8];
             let (mut head, mut n_got) = (0usize, 0usize);
+            let with_reach2 = inp.reach2.len() == len;
             while k + 4 <= len {
                 let (i, j) = (slots(first, |l| k + l), slots(second, |l| k + l));
-                let g = geometry(&c, i, j);
-                let touch = g.touch;
+                let mask = if with_reach2 {
+                    far_test(&c, i, j, _mm256_loadu_pd(inp.reach2.as_ptr().add(k)))
+                } else {
+                    geometry(&c, i, j).mask
+                };
+                let touch = _mm256_movemask_pd(mask);
                 // The springs of the pairs that do not touch zeroed, the others kept (a select,
                 // not a branch per lane).
-                _mm256_storeu_pd(sp.add(k), _mm256_and_pd(g.mask, _mm256_loadu_pd(sp.add(k))));
+                _mm256_storeu_pd(sp.add(k), _mm256_and_pd(mask, _mm256_loadu_pd(sp.add(k))));
                 if let Some(force) = force.as_mut() {
                     // (The touching ones are written when they are computed.)
                     force[k..k + 4].fill(Vector::zeros());
@@ -1199,14 +1228,14 @@ pub(crate) mod tests {
         let mut force = vec![Vector::zeros(); m];
         let n = p.len();
         let mut acc = vec![PairSum::zero(); n];
-        let inp = PairInput {
-            law,
-            dt: 5e-6,
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            radius: &p.radius,
-        };
+        let reach: Vec<Real> = (0..m)
+            .map(|k| {
+                reach2(
+                    p.radius[nl.first[k] as usize],
+                    p.radius[nl.second[k] as usize],
+                )
+            })
+            .collect();
         // Three passes, so springs carry over; the list is cut in two parts like a step's.
         for _ in 0..3 {
             let h = m / 2;
@@ -1214,6 +1243,17 @@ pub(crate) mod tests {
             let (f1, f2) = force.split_at_mut(h);
             for (a, b, s, f) in [(0, h, s1, f1), (h, m, s2, f2)] {
                 assert!(check_slots(&nl.first, &nl.second, n, 0, n));
+                // The first part without the pairs' reach (the kernels compute it), the second
+                // with it.
+                let inp = PairInput {
+                    law,
+                    dt: 5e-6,
+                    pos: &p.pos,
+                    vel: &p.vel,
+                    omega: &p.omega,
+                    radius: &p.radius,
+                    reach2: if a == 0 { &[] } else { &reach[a..b] },
+                };
                 // SAFETY: slots checked just above; the kernel matches this CPU.
                 unsafe {
                     kernel(

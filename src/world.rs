@@ -134,6 +134,9 @@ pub struct World {
     /// Per listed pair, the dashpot coefficient the integrator applies (N s/m), from the
     /// pair's reduced mass; recomputed at rebuilds and when the law, dt or scheme change.
     pair_eta: Vec<Real>,
+    /// Per listed pair, `(r_i + r_j)^2` (m^2) ([`pair_kernel::reach2`]), with the dashpot
+    /// coefficients.
+    pair_reach2: Vec<Real>,
     pairs_prepared_for: Option<(ContactLaw, Real, Integrator, u64)>,
     /// Per pair part and particle slot, the summed pair forces (N) and torques (N m) of the
     /// last evaluation: part `q` covers slots `q n .. (q + 1) n` (see [`PAIR_PARTS`]).
@@ -211,6 +214,7 @@ impl World {
             wall_mask: Vec::new(),
             wall_candidates: Vec::new(),
             pair_eta: Vec::new(),
+            pair_reach2: Vec::new(),
             pairs_prepared_for: None,
             lowest_y: Real::NEG_INFINITY,
             span_low: Vec::new(),
@@ -493,7 +497,10 @@ impl World {
         let (n, m) = (p.len(), self.nl.len());
         self.pair_eta.clear();
         self.pair_eta.resize(m, 0.0);
+        self.pair_reach2.clear();
+        self.pair_reach2.resize(m, 0.0);
         let out = SharedMut::new(&mut self.pair_eta);
+        let reach = SharedMut::new(&mut self.pair_reach2);
         let (first, second) = (&self.nl.first, &self.nl.second);
         let (integ, pp, dt) = (self.integrator, self.pp, self.dt);
         // Per part, in one pass on the team: the coefficients, the kernels' precondition (every
@@ -503,14 +510,22 @@ impl World {
         self.team.for_each_index(PAIR_PARTS, |q| {
             let r = q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS;
             // SAFETY: parts cover disjoint pair ranges; entry q belongs to part q alone.
-            let (out, found) = unsafe { (out.range(r.clone()), &mut found.range(q..q + 1)[0]) };
+            let (out, reach, found) = unsafe {
+                (
+                    out.range(r.clone()),
+                    reach.range(r.clone()),
+                    &mut found.range(q..q + 1)[0],
+                )
+            };
             let (f, s) = (&first[r.clone()], &second[r]);
             let ok = crate::pair_kernel::check_slots(f, s, n, 0, n);
             if ok {
-                for ((e, &i), &j) in out.iter_mut().zip(f).zip(s) {
-                    let (mi, mj) = (p.mass[i as usize], p.mass[j as usize]);
+                for (((e, r2), &i), &j) in out.iter_mut().zip(reach).zip(f).zip(s) {
+                    let (i, j) = (i as usize, j as usize);
+                    let (mi, mj) = (p.mass[i], p.mass[j]);
                     let m_eff = mi * mj / (mi + mj);
                     *e = integ.effective_eta(pp.eta(m_eff), m_eff, dt);
+                    *r2 = pair_kernel::reach2(p.radius[i], p.radius[j]);
                 }
             }
             let lo = f.iter().copied().min().unwrap_or(0) as usize;
@@ -618,6 +633,7 @@ impl World {
             first: SharedMut::new(&mut self.nl.first),
             second: SharedMut::new(&mut self.nl.second),
             eta: SharedMut::new(&mut self.pair_eta),
+            reach2: SharedMut::new(&mut self.pair_reach2),
             spring: SharedMut::new(&mut self.nl.spring),
             force: SharedMut::new(&mut self.nl.force),
             acc: SharedMut::new(&mut self.acc),
@@ -1187,6 +1203,7 @@ struct PairView {
     first: SharedMut<u32>,
     second: SharedMut<u32>,
     eta: SharedMut<Real>,
+    reach2: SharedMut<Real>,
     spring: SharedMut<Tangent>,
     force: SharedMut<Vector>,
     acc: SharedMut<PairSum>,
@@ -1216,6 +1233,7 @@ impl PairView {
             vel: self.vel.get(0..self.vel.len()),
             omega: self.omega.get(0..self.omega.len()),
             radius: self.radius.all(),
+            reach2: self.reach2.get(r.clone()),
         };
         // Parts cover disjoint pair ranges and disjoint accumulator ranges.
         let out = PairOutput {
