@@ -340,9 +340,10 @@ mod avx2 {
             &r.inv_inertia[..m],
             &x_ref[..m],
         );
+        let quads = m / 4;
         // Angular part: scalars per particle, a plain loop (it vectorises as it is).
         let dt0 = before.map(|(_, dt0)| dt0);
-        for k in 0..m {
+        for k in 0..4 * quads {
             if let Some(dt0) = dt0 {
                 om[k] += t[k] * ii[k] * (0.5 * dt0);
             }
@@ -367,7 +368,6 @@ mod avx2 {
         let lim = _mm256_set1_pd(limit2);
         let (mut low, mut moved) = (_mm256_set1_pd(Real::INFINITY), _mm256_setzero_pd());
         let due = before.is_some();
-        let quads = m / 4;
         // SAFETY: every access is below 4 * quads <= m particles of slices of length m.
         unsafe {
             // One pair of particles: (x, y) of particle 2c and 2c + 1 at flat offset 4c.
@@ -400,22 +400,31 @@ mod avx2 {
                 low = _mm256_min_pd(_mm256_unpackhi_pd(xa, xb), low);
             }
         }
-        // The particles after the last four, one by one.
+        // The particles after the last four: the per-particle pass.
         let tail = 4 * quads..m;
-        for k in tail.clone() {
-            if let Some((g0, dt0)) = before {
-                v[k] += (f[k] * im[k] + g0) * (0.5 * dt0);
-            }
-            v[k] += (f[k] * im[k] + g) * (0.5 * dt);
-            x[k] += v[k] * dt;
-        }
+        let rest = kick_drift_body(
+            VerletRun {
+                x: &mut x[tail.clone()],
+                v: &mut v[tail.clone()],
+                rot: &mut rot[tail.clone()],
+                omega: &mut om[tail.clone()],
+                force: &f[tail.clone()],
+                torque: &t[tail.clone()],
+                inv_mass: &im[tail.clone()],
+                inv_inertia: &ii[tail.clone()],
+            },
+            &xr[tail],
+            g,
+            dt,
+            limit2,
+            before,
+        );
         let (mut lows, mut flags) = ([0.0; 4], [0.0; 4]);
         // SAFETY: four lanes into four reals.
         unsafe {
             _mm256_storeu_pd(lows.as_mut_ptr(), low);
             _mm256_storeu_pd(flags.as_mut_ptr(), moved);
         }
-        let rest = drift_report(&x[tail.clone()], &xr[tail], limit2);
         DriftReport {
             moved: rest.moved || flags.iter().any(|f| f.to_bits() != 0),
             lowest: lows

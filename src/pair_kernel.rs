@@ -172,7 +172,7 @@ unsafe fn contact(
     let d = *inp.pos.get_unchecked(i) - *inp.pos.get_unchecked(j);
     let sum = ri + rj;
     let d2 = d.norm_squared();
-    if d2 >= sum * sum {
+    if d2 >= reach2(ri, rj) {
         return None;
     }
     let dist = d2.sqrt();
