@@ -716,10 +716,11 @@ unsafe fn generic_avx2(
 }
 
 /// The explicit four-lane 2-D kernel for CPUs with AVX2 but not AVX-512: the arithmetic of
-/// [`lanes`] (itself that of [`super::contact`]) on four lanes, with the same structure (near
-/// blocks software-pipelined, far blocks tested and their touching pairs collected). Its loads
-/// are plain ones, lane by lane: on the AMD Zen 2 CPUs measured here a gather of four doubles
-/// took about four times as long as four loads and a shuffle.
+/// [`lanes`] (itself that of [`super::contact`]) on four lanes, with its far-pair structure (far
+/// blocks tested and their touching pairs collected) and near blocks taken in runs of two
+/// passes (each block's shape, then the forces and sums). Its loads are plain ones, lane by
+/// lane: on the AMD Zen 2 CPUs measured here a gather of four doubles took about four times as
+/// long as four loads and a shuffle.
 #[cfg(all(target_arch = "x86_64", not(feature = "dim3")))]
 mod lanes4 {
     use super::*;
@@ -812,6 +813,51 @@ mod lanes4 {
         g.inv = _mm256_div_pd(_mm256_set1_pd(1.0), g.dist);
     }
 
+    /// What a block's forces need of its pairs' geometry and motion: the unit normals, the
+    /// overlaps (m), the normal and tangential relative velocities of the contact points
+    /// (m/s), the radii (m) and the touching lanes (mask and bits).
+    #[derive(Clone, Copy)]
+    #[repr(C, align(32))]
+    struct Shape {
+        nx: V,
+        ny: V,
+        overlap: V,
+        vn: V,
+        vt: V,
+        ri: V,
+        rj: V,
+        mask: V,
+        touch: i32,
+    }
+
+    /// A block's [`Shape`] from its geometry after [`reach`] and the velocities and spins of
+    /// its particles `i`, `j`: `n = d (1 / |d|)`, the overlap `r_i + r_j - |d|` and eq. 7's
+    /// relative velocity, as [`super::contact`] computes them.
+    #[inline(always)]
+    unsafe fn shape(c: &Ctx, (i, j): ([usize; 4], [usize; 4]), g: &Apart) -> Shape {
+        let wi = one_of(c.omega, i);
+        let wj = one_of(c.omega, j);
+        let (vxi, vyi) = pair_of(c.vel, i);
+        let (vxj, vyj) = pair_of(c.vel, j);
+        let nx = _mm256_mul_pd(g.dx, g.inv);
+        let ny = _mm256_mul_pd(g.dy, g.inv);
+        let w = _mm256_add_pd(_mm256_mul_pd(wi, g.ri), _mm256_mul_pd(wj, g.rj));
+        // ang_cross(w, n) = (-w n_y, w n_x); a - (-w) n_y is exactly a + w n_y.
+        let vrx = _mm256_add_pd(_mm256_sub_pd(vxi, vxj), _mm256_mul_pd(w, ny));
+        let vry = _mm256_sub_pd(_mm256_sub_pd(vyi, vyj), _mm256_mul_pd(w, nx));
+        Shape {
+            nx,
+            ny,
+            overlap: _mm256_sub_pd(g.sum, g.dist),
+            vn: _mm256_add_pd(_mm256_mul_pd(vrx, nx), _mm256_mul_pd(vry, ny)),
+            vt: _mm256_sub_pd(_mm256_mul_pd(nx, vry), _mm256_mul_pd(ny, vrx)),
+            ri: g.ri,
+            rj: g.rj,
+            mask: g.mask,
+            touch: g.touch,
+        }
+    }
+
     /// The geometry of the pairs of first particles `i` and second particles `j`.
     #[inline(always)]
     unsafe fn geometry(c: &Ctx, i: [usize; 4], j: [usize; 4]) -> Apart {
@@ -851,32 +897,14 @@ mod lanes4 {
     }
 
     /// A block's contact forces, [`lanes`]'s arithmetic (that of [`super::contact`]) on four
-    /// lanes: per lane the force on the first particle (N), the torque per unit radius (N) and
-    /// the new spring (m), zero where the pair does not touch.
+    /// lanes, from its [`Shape`], dashpot coefficients `e` (N s/m) and springs `s_old` (m): per
+    /// lane the force on the first particle (N), the torque per unit radius (N) and the new
+    /// spring (m), zero where the pair does not touch.
     #[inline(always)]
-    unsafe fn forces(
-        c: &Ctx,
-        (i, j): ([usize; 4], [usize; 4]),
-        g: &Apart,
-        e: V,
-        s_old: V,
-    ) -> (V, V, V, V) {
-        let wi = one_of(c.omega, i);
-        let wj = one_of(c.omega, j);
-        let (vxi, vyi) = pair_of(c.vel, i);
-        let (vxj, vyj) = pair_of(c.vel, j);
-        let (dist, inv) = (g.dist, g.inv);
-        let nx = _mm256_mul_pd(g.dx, inv);
-        let ny = _mm256_mul_pd(g.dy, inv);
-        let overlap = _mm256_sub_pd(g.sum, dist);
-        let w = _mm256_add_pd(_mm256_mul_pd(wi, g.ri), _mm256_mul_pd(wj, g.rj));
-        // ang_cross(w, n) = (-w n_y, w n_x); a - (-w) n_y is exactly a + w n_y.
-        let vrx = _mm256_add_pd(_mm256_sub_pd(vxi, vxj), _mm256_mul_pd(w, ny));
-        let vry = _mm256_sub_pd(_mm256_sub_pd(vyi, vyj), _mm256_mul_pd(w, nx));
-        let vn = _mm256_add_pd(_mm256_mul_pd(vrx, nx), _mm256_mul_pd(vry, ny));
+    unsafe fn forces(c: &Ctx, g: &Shape, e: V, s_old: V) -> (V, V, V, V) {
+        let (nx, ny, overlap, vn, vt) = (g.nx, g.ny, g.overlap, g.vn, g.vt);
         let fnn = _mm256_sub_pd(_mm256_mul_pd(c.kn, overlap), _mm256_mul_pd(e, vn));
         let (ft, s_new) = if c.friction {
-            let vt = _mm256_sub_pd(_mm256_mul_pd(nx, vry), _mm256_mul_pd(ny, vrx));
             let s = _mm256_add_pd(s_old, _mm256_mul_pd(vt, c.dt));
             let trial = _mm256_mul_pd(neg(s), c.ks);
             let cap = _mm256_mul_pd(c.mu, abs(fnn));
@@ -918,7 +946,7 @@ mod lanes4 {
     /// A block's records into `p` (-f as f with the sign bit flipped: acc + (-f) is acc - f
     /// exactly).
     #[inline(always)]
-    unsafe fn fill(p: &mut Pending, (fx, fy, tq): (V, V, V), g: &Apart) {
+    unsafe fn fill(p: &mut Pending, (fx, fy, tq): (V, V, V), g: &Shape) {
         let (ti, tj) = (_mm256_mul_pd(tq, g.ri), _mm256_mul_pd(tq, g.rj));
         records(fx, fy, ti, &mut p.to_first);
         records(neg(fx), neg(fy), tj, &mut p.to_second);
@@ -961,10 +989,11 @@ mod lanes4 {
         std::array::from_fn(|l| *list.get_unchecked(k(l)) as usize)
     }
 
-    /// Four pairs at a time, as [`lanes`]'s kernel takes eight: the near pairs block by block
-    /// (the previous block's sums added after this block's arithmetic), the far pairs tested
-    /// and their touching ones collected, in list order, into blocks of four; the tail through
-    /// the scalar code. The same values as the generic kernel (tested).
+    /// Four pairs at a time, as [`lanes`]'s kernel takes eight: the near pairs in runs of
+    /// blocks, each run in two passes (the blocks' shapes, then their forces and sums, the
+    /// previous block's sums added after this block's arithmetic), the far pairs tested and
+    /// their touching ones collected, in list order, into blocks of four; the tail through the
+    /// scalar code. The same values as the generic kernel (tested).
     ///
     /// # Safety
     /// See [`PairKernel`]; the CPU must have AVX2.
@@ -1017,14 +1046,33 @@ mod lanes4 {
             };
             let near_end = far_from.min(len) / 4 * 4;
             let mut k = 0;
-            // The next near block with a touching pair from pair `k` on (the springs of those
-            // without zeroed), its square roots and divisions issued: the near loop takes the
-            // next block's before this block's forces, so that their long latency overlaps
-            // this block's work (they had stalled the loop).
-            let next = |k: &mut usize, force: &mut Option<&mut [Vector]>| {
-                while *k < near_end {
-                    let b = *k;
-                    *k += 4;
+            // The near pairs, in runs of up to `RUN` blocks with a touching pair, in two
+            // passes: first each block's shape (positions, radii, velocities and spins loaded;
+            // its square roots and divisions, whose long latency the independent blocks
+            // overlap; blocks without a touching pair have their springs zeroed), then the
+            // blocks' forces and sums (the previous block's sums added after this block's
+            // arithmetic: software pipelining, the sums keep their order). Two lean loops
+            // instead of one that held the next block's geometry across this block's forces:
+            // pair + wall contacts 120-122 -> 112-116 us on 1 thread (Zen 2; runs of 4 to 32
+            // blocks alike, 64 slower).
+            const RUN: usize = 16;
+            let mut shapes = [Shape {
+                nx: _mm256_setzero_pd(),
+                ny: _mm256_setzero_pd(),
+                overlap: _mm256_setzero_pd(),
+                vn: _mm256_setzero_pd(),
+                vt: _mm256_setzero_pd(),
+                ri: _mm256_setzero_pd(),
+                rj: _mm256_setzero_pd(),
+                mask: _mm256_setzero_pd(),
+                touch: 0,
+            }; RUN];
+            let mut starts = [0usize; RUN];
+            while k < near_end {
+                let mut got = 0;
+                while got < RUN && k < near_end {
+                    let b = k;
+                    k += 4;
                     let (i, j) = (slots(first, |l| b + l), slots(second, |l| b + l));
                     let mut g = geometry(&c, i, j);
                     if g.touch == 0 {
@@ -1035,24 +1083,20 @@ mod lanes4 {
                         continue;
                     }
                     reach(&mut g);
-                    return Some((b, i, j, g));
+                    *shapes.get_unchecked_mut(got) = shape(&c, (i, j), &g);
+                    *starts.get_unchecked_mut(got) = b;
+                    got += 1;
                 }
-                None
-            };
-            // The near pairs, block by block.
-            let mut cur = next(&mut k, &mut force);
-            while let Some((b, i, j, g)) = cur {
-                cur = next(&mut k, &mut force);
-                let e = _mm256_loadu_pd(eta.as_ptr().add(b));
-                let s_old = _mm256_loadu_pd(sp.add(b));
-                let (fx, fy, tq, s_new) = forces(&c, (i, j), &g, e, s_old);
-                _mm256_storeu_pd(sp.add(b), s_new);
-                keep(&mut force, std::array::from_fn(|l| b + l), fx, fy);
-                // The previous block's sums, added now that this block's arithmetic is issued
-                // (software pipelining; the sums keep their order).
-                add_lanes(&pending, |l| pending.k + l, list, ap, s0);
-                fill(&mut pending, (fx, fy, tq), &g);
-                pending.k = b;
+                for (g, &b) in shapes[..got].iter().zip(&starts[..got]) {
+                    let e = _mm256_loadu_pd(eta.as_ptr().add(b));
+                    let s_old = _mm256_loadu_pd(sp.add(b));
+                    let (fx, fy, tq, s_new) = forces(&c, g, e, s_old);
+                    _mm256_storeu_pd(sp.add(b), s_new);
+                    keep(&mut force, std::array::from_fn(|l| b + l), fx, fy);
+                    add_lanes(&pending, |l| pending.k + l, list, ap, s0);
+                    fill(&mut pending, (fx, fy, tq), g);
+                    pending.k = b;
+                }
             }
             // The far pairs: each block tested, its touching pairs collected (in list order,
             // in a ring of 8) and computed four at a time; the springs (and forces) of the
@@ -1089,9 +1133,10 @@ mod lanes4 {
                 let (i, j) = (slots(first, |l| idx[l]), slots(second, |l| idx[l]));
                 let mut g = geometry(&c, i, j);
                 reach(&mut g);
+                let g = shape(&c, (i, j), &g);
                 let e = one_of(eta.as_ptr(), idx);
                 let s_old = one_of(sp, idx);
-                let (fx, fy, tq, s_new) = forces(&c, (i, j), &g, e, s_old);
+                let (fx, fy, tq, s_new) = forces(&c, &g, e, s_old);
                 let mut s = [0.0; 4];
                 _mm256_storeu_pd(s.as_mut_ptr(), s_new);
                 for l in 0..4 {
