@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod arch;
+pub mod balance;
 pub mod bench;
 pub mod check;
 pub mod cli;

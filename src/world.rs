@@ -13,6 +13,7 @@
 //! same result on any number of threads (see [`crate::parallel`]): the loops run on the world's
 //! [`Team`], whose threads live across steps.
 
+use crate::balance::Balance;
 use crate::contact::{contact_force, ContactLaw};
 use crate::grid::NeighbourList;
 use crate::integrator::{self, Integrator, TwoStep, VerletRun};
@@ -148,6 +149,9 @@ pub struct World {
     lowest_y: Real,
     /// Per span of the team's particle loops (one per thread), its lowest height (m).
     span_low: Vec<Real>,
+    /// The cut of the pair parts (and with them of the particles) among the team's threads,
+    /// moved by their measured times ([`Balance`]).
+    balance: Balance,
     forces_valid: bool,
     two_step_started: bool,
     /// Per span, whether a particle moved more than half the skin.
@@ -218,6 +222,7 @@ impl World {
             pairs_prepared_for: None,
             lowest_y: Real::NEG_INFINITY,
             span_low: Vec::new(),
+            balance: Balance::new(1),
             acc: Vec::new(),
             part_slots: Vec::new(),
             forces_valid: false,
@@ -258,6 +263,40 @@ impl World {
     /// infinity when unknown (particles were added or moved by hand since).
     pub fn lowest_y(&self) -> Real {
         self.lowest_y
+    }
+
+    /// The balance sized for the team (even cuts after a change of its size).
+    fn size_balance(&mut self) {
+        if self.balance.threads() != self.team.size() {
+            self.balance = Balance::new(self.team.size());
+        }
+    }
+
+    /// Runs `f(slots)` on the team, thread `t` on its slots of the `n` particles
+    /// ([`Balance::slots`]), writing entry `t` of the span results; its time counts to its
+    /// clock.
+    fn particle_job<F>(&mut self, n: usize, f: F)
+    where
+        F: Fn(Range<usize>) -> (bool, Real) + Sync,
+    {
+        self.size_balance();
+        let threads = self.team.size();
+        self.span_flags.resize(threads, false);
+        self.span_low.resize(threads, 0.0);
+        let flags = SharedMut::new(&mut self.span_flags);
+        let low = SharedMut::new(&mut self.span_low);
+        let clocks = SharedMut::new(&mut self.balance.clocks);
+        let (b, starts) = (&self.balance, &self.part_slots);
+        self.team.run(&|t| {
+            let start = std::time::Instant::now();
+            let (moved, lowest) = f(b.slots(t, n, starts));
+            // SAFETY: entry t of each belongs to thread t alone.
+            unsafe {
+                flags.range(t..t + 1)[0] = moved;
+                low.range(t..t + 1)[0] = lowest;
+                clocks.range(t..t + 1)[0].busy += start.elapsed().as_secs_f64();
+            }
+        });
     }
 
     fn gather_lowest(&mut self) {
@@ -383,10 +422,8 @@ impl World {
         let n = k.n.min(self.particles.len());
         let mut u = self.update_view(false);
         (u.kick, u.g, u.dt) = (true, k.gravity, k.dt);
-        self.team.for_each_span(n, |_, r| {
-            // SAFETY: spans are disjoint; nothing else runs meanwhile.
-            unsafe { u.run(r) };
-        });
+        // SAFETY: the shares are disjoint; nothing else runs meanwhile.
+        self.particle_job(n, |r| unsafe { u.run(r) });
         self.acc_zero = true;
     }
 
@@ -422,19 +459,9 @@ impl World {
     pub fn kick_drift(&mut self) {
         let n = self.particles.len();
         let consumes = self.pending_kick.is_some();
-        self.span_flags.resize(self.team.size(), false);
-        self.span_low.resize(self.team.size(), 0.0);
         let d = self.drift_view();
-        let flags = SharedMut::new(&mut self.span_flags);
-        let low = SharedMut::new(&mut self.span_low);
-        self.team.for_each_span(n, |c, r| {
-            // SAFETY: spans are disjoint; flag c belongs to span c alone.
-            let (moved, lowest) = unsafe { d.run(r) };
-            unsafe {
-                flags.range(c..c + 1)[0] = moved;
-                low.range(c..c + 1)[0] = lowest;
-            }
-        });
+        // SAFETY: the shares are disjoint.
+        self.particle_job(n, |r| unsafe { d.run(r) });
         if self.span_flags[..self.team.size()].iter().any(|&m| m) {
             self.needs_rebuild = true;
         }
@@ -557,19 +584,25 @@ impl World {
         self.complete_kick();
         self.prepare_pair_outputs();
         self.prepare_particle_loop();
+        self.size_balance();
         let n = self.particles.len();
         let pv = self.pair_view();
         let wv = self.wall_view();
         self.acc_zero = false;
-        let team = &*self.team;
-        team.run(&|t| {
-            for q in team.share(t, PAIR_PARTS) {
+        let clocks = SharedMut::new(&mut self.balance.clocks);
+        let (b, starts) = (&self.balance, &self.part_slots);
+        self.team.run(&|t| {
+            let start = std::time::Instant::now();
+            for q in b.parts(t) {
                 // SAFETY: parts write disjoint ranges; nothing writes the inputs meanwhile.
                 unsafe { pv.part(q) }
             }
-            // SAFETY: the spans are disjoint.
-            unsafe { wv.run(team.span(t, n)) }
+            // SAFETY: the threads' slots are disjoint.
+            unsafe { wv.run(b.slots(t, n, starts)) }
+            // SAFETY: clock t belongs to thread t alone.
+            unsafe { clocks.range(t..t + 1)[0].busy += start.elapsed().as_secs_f64() };
         });
+        self.balance.step_done();
     }
 
     /// The wall contacts alone ([`World::pair_forces`] makes them too), for the kernel
@@ -665,14 +698,8 @@ impl World {
         self.prepare_particle_loop();
         let u = self.update_view(update);
         let integ = u.integ;
-        let flags = SharedMut::new(&mut self.span_flags);
-        let low = SharedMut::new(&mut self.span_low);
-        self.team.for_each_span(n, |c, r| {
-            // SAFETY: spans are disjoint; each touches only its own slots (and entry c).
-            let (moved, lowest) = unsafe { u.run(r) };
-            unsafe { low.range(c..c + 1)[0] = lowest };
-            unsafe { flags.range(c..c + 1)[0] = moved };
-        });
+        // SAFETY: the shares are disjoint; each touches only its own slots.
+        self.particle_job(n, |r| unsafe { u.run(r) });
         self.acc_zero = true;
         if update && integ.two_step() {
             self.gather_lowest();
@@ -1714,6 +1741,38 @@ mod tests {
         assert!(!b.kick_pending());
         assert!(a.particles.vel == b.particles.vel && a.particles.omega == b.particles.omega);
         assert!(a.particles.force == b.particles.force && a.particles.torque == b.particles.torque);
+    }
+
+    /// Where the team's threads cut the pair parts and the particles ([`Balance`]) changes no
+    /// result: a run on two and three threads whose cuts move every few steps (a thread with
+    /// no part, with all of them, in between) is bit for bit the run on one thread.
+    #[test]
+    fn the_cut_among_the_threads_changes_nothing() {
+        let run = |threads: usize| -> String {
+            let mut w = pile_world();
+            w.set_threads(threads);
+            for s in 0..300 {
+                if threads > 1 && s % 5 == 0 {
+                    w.size_balance();
+                    let k = (s / 5) % (PAIR_PARTS + 1);
+                    let cut: Vec<usize> = match threads {
+                        2 => vec![0, k, PAIR_PARTS],
+                        _ => vec![0, k / 2, k, PAIR_PARTS],
+                    };
+                    w.balance.set_cut(&cut);
+                }
+                if s % 3 == 0 {
+                    w.step();
+                } else {
+                    w.step_deferring_kick();
+                }
+            }
+            assert!(w.nl.builds > 2, "{} builds", w.nl.builds);
+            serde_json::to_string(&w.export()).expect("a state")
+        };
+        let one = run(1);
+        assert!(run(2) == one, "two threads, moving cuts");
+        assert!(run(3) == one, "three threads, moving cuts");
     }
 
     /// `acc_zero` holds only while every pair sum is zero (the pair loop then skips zeroing its
