@@ -519,3 +519,102 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
         out
     }
 }
+
+/// What `siloflow bench host` measures of the machine, to read the speed figures by: the same
+/// 2-core machine kind has given the reference scene from 4.7e7 to 9.2e7 particle-steps/s on 2
+/// threads on different days, and these say which of its parts changed.
+#[derive(Clone, Copy, Debug)]
+pub struct HostProbe {
+    /// Round trip of one cache line between two threads (ns): both cores in one cache complex
+    /// give tens of ns; hundreds mean the two cores share no cache (another die, or socket).
+    pub core_to_core_ns: f64,
+    /// A fixed floating-point loop alone on one thread (s).
+    pub compute_one_s: f64,
+    /// The same loop on two threads at once, the slower of the two (s): about `compute_one_s`
+    /// when the two cores are the machine's own; more when they share a physical core or the
+    /// host takes them away.
+    pub compute_two_s: f64,
+    /// A dependent load into a 4 MiB buffer, in random order (ns; a shared last-level cache).
+    pub load_4mib_ns: f64,
+    /// The same into 64 MiB (ns; main memory).
+    pub load_64mib_ns: f64,
+}
+
+/// Measures [`HostProbe`] (about two seconds).
+pub fn host_probe() -> HostProbe {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Arc;
+    // Ping-pong: the caller writes odd values, the other thread answers with the next even one.
+    let trips = 100_000u64;
+    let mut core_to_core_ns = f64::INFINITY;
+    for _ in 0..5 {
+        let flag = Arc::new(AtomicU64::new(0));
+        let f = flag.clone();
+        let other = std::thread::spawn(move || {
+            for i in 0..trips {
+                while f.load(Ordering::Acquire) != 2 * i + 1 {
+                    std::hint::spin_loop();
+                }
+                f.store(2 * i + 2, Ordering::Release);
+            }
+        });
+        let t = Instant::now();
+        for i in 0..trips {
+            flag.store(2 * i + 1, Ordering::Release);
+            while flag.load(Ordering::Acquire) != 2 * i + 2 {
+                std::hint::spin_loop();
+            }
+        }
+        core_to_core_ns = core_to_core_ns.min(t.elapsed().as_secs_f64() / trips as f64 * 1e9);
+        other.join().expect("the ping-pong thread");
+    }
+    // Eight independent multiply-add chains (no memory traffic).
+    fn compute() -> f64 {
+        let t = Instant::now();
+        let mut a = [1.0f64; 8];
+        for _ in 0..40_000_000 {
+            for x in a.iter_mut() {
+                *x = *x * 0.999_999_9 + 1e-7;
+            }
+            std::hint::black_box(&mut a);
+        }
+        std::hint::black_box(a);
+        t.elapsed().as_secs_f64()
+    }
+    let compute_one_s = (0..2).map(|_| compute()).fold(f64::INFINITY, f64::min);
+    let other = std::thread::spawn(compute);
+    let mine = compute();
+    let compute_two_s = mine.max(other.join().expect("the compute thread"));
+    // Pointer chase through one random cycle over the buffer (a cache line per step).
+    fn chase(bytes: usize) -> f64 {
+        let n = bytes / 64;
+        let stride = 8; // u64s per cache line
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        for i in (1..n).rev() {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            order.swap(i, (s % (i as u64 + 1)) as usize);
+        }
+        let mut next = vec![0u64; n * stride];
+        for k in 0..n {
+            next[order[k] * stride] = (order[(k + 1) % n] * stride) as u64;
+        }
+        let loads = 2_000_000;
+        let mut at = 0usize;
+        let t = Instant::now();
+        for _ in 0..loads {
+            at = next[at] as usize;
+        }
+        std::hint::black_box(at);
+        t.elapsed().as_secs_f64() / loads as f64 * 1e9
+    }
+    HostProbe {
+        core_to_core_ns,
+        compute_one_s,
+        compute_two_s,
+        load_4mib_ns: chase(4 << 20),
+        load_64mib_ns: chase(64 << 20),
+    }
+}

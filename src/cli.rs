@@ -82,6 +82,9 @@ enum BenchCommand {
         #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
         threads: Vec<usize>,
     },
+    /// Probes the machine the speed figures come from: the round trip of a cache line between
+    /// two threads, a floating-point loop on one and on two threads, cache and memory latency.
+    Host,
     /// Restitution sweep, Beverloo fit, Janssen column; writes validation.md.
     Validate {
         /// Output file.
@@ -253,6 +256,14 @@ fn bench(what: BenchCommand) -> i32 {
                     );
                 }
             }
+            0
+        }
+        BenchCommand::Host => {
+            let h = crate::bench::host_probe();
+            println!(
+                "host: cache-line round trip between two threads {:.0} ns; compute loop {:.3} s on one thread, {:.3} s on two at once; dependent loads {:.1} ns in 4 MiB, {:.1} ns in 64 MiB",
+                h.core_to_core_ns, h.compute_one_s, h.compute_two_s, h.load_4mib_ns, h.load_64mib_ns
+            );
             0
         }
         BenchCommand::Validate { out } => {
