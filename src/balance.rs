@@ -19,10 +19,10 @@
 //! a loaded host the two threads' times on the reference scene differed by up to 2.4x, for
 //! seconds, either way) or as the work moves (the upper parts' contacts open as the column
 //! dilates in a discharge), the slower thread sheds a part, and takes it back when that
-//! passes. A move changes the
-//! difference by about two parts' time, so from `MOVE_AT` = 1.5 it cannot swing back on the
-//! same times. The same idea as LAMMPS's `fix balance` (its "shift" style moves the cuts
-//! between processors by their measured loads), at the scale of one shared-memory step.
+//! passes. A move changes the difference by about two parts' time, so from `MOVE_AT` = 1.5 it
+//! cannot swing back on the same times. The same idea as LAMMPS's `fix balance` (its "shift"
+//! style moves the cuts between processors by their measured loads), at the scale of one
+//! shared-memory step.
 //!
 //! Which thread makes a part or a particle never changes its result (each writes only its own
 //! elements), so the results stay bitwise those of any cut.
@@ -97,7 +97,9 @@ impl Balance {
     /// Thread `t`'s particle slots of `0..n`: from the first particle of its first part to the
     /// first particle of the next thread's first part (`part_start[q]`: the lowest first slot
     /// of part q's pairs), in whole [`CHUNK`]s; the first thread from slot 0, the last to `n`.
-    /// Without parts (no pair list for these particles yet) even whole chunks.
+    /// Without parts (no pair list for these particles yet) even whole chunks. Each boundary is
+    /// at least the one before (an empty part, of a list with fewer pairs than parts, starts
+    /// at 0), so the threads' slots cover `0..n` once, in order.
     pub fn slots(&self, t: usize, n: usize, part_start: &[Range<usize>]) -> Range<usize> {
         let at = |k: usize| -> usize {
             let c = self.cut.get(k).copied().unwrap_or(PAIR_PARTS);
@@ -111,8 +113,8 @@ impl Balance {
                 (n.div_ceil(CHUNK) * c / PAIR_PARTS * CHUNK).min(n)
             }
         };
-        let (a, b) = (at(t), at(t + 1));
-        a..b.max(a)
+        let a = (1..=t).map(at).fold(0, usize::max);
+        a..a.max(at(t + 1))
     }
 
     /// Puts the boundaries at `cut` (thread `t` takes the parts `cut[t] .. cut[t + 1]`; from 0
@@ -159,30 +161,41 @@ impl Balance {
 mod tests {
     use super::*;
 
-    /// Whatever the cuts, the threads' parts and slots cover every part and slot once, in order.
+    /// Whatever the cuts, the threads' parts and slots cover every part and slot once, in order,
+    /// also where a list has fewer pairs than parts (empty parts, whose bands are `0..0`).
     #[test]
     fn the_cuts_cover_every_part_and_slot_once() {
-        for threads in 1..=3 {
-            let mut b = Balance::new(threads);
-            let starts: Vec<Range<usize>> =
-                (0..PAIR_PARTS).map(|q| q * 900..q * 900 + 1000).collect();
-            for round in 0..6 {
-                if threads > 1 {
-                    b.clocks[round % threads].busy = 1.0; // the others idle: it sheds a part
-                    b.look();
-                    b.clocks.fill(Clock::default());
+        let starts: Vec<Range<usize>> = (0..PAIR_PARTS).map(|q| q * 900..q * 900 + 1000).collect();
+        let few: Vec<Range<usize>> = (0..PAIR_PARTS)
+            .map(|q| {
+                if q % 3 == 1 {
+                    400 * q..400 * q + 50
+                } else {
+                    0..0
                 }
-                for n in [0, 100, 7500] {
-                    for s in [&starts[..], &[]] {
-                        let (mut p, mut x) = (0, 0);
-                        for t in 0..threads {
-                            let (q, r) = (b.parts(t), b.slots(t, n, s));
-                            assert_eq!((q.start, r.start), (p, x), "threads {threads}, thread {t}");
-                            assert!(r.start.is_multiple_of(CHUNK) || r.start == n);
-                            (p, x) = (q.end, r.end);
-                        }
-                        assert_eq!((p, x), (PAIR_PARTS, n));
+            })
+            .collect();
+        let mut cuts: Vec<Vec<usize>> = vec![vec![0, PAIR_PARTS]];
+        for a in 0..=PAIR_PARTS {
+            cuts.push(vec![0, a, PAIR_PARTS]);
+            for b in a..=PAIR_PARTS {
+                cuts.push(vec![0, a, b, PAIR_PARTS]);
+            }
+        }
+        for cut in &cuts {
+            let threads = cut.len() - 1;
+            let mut b = Balance::new(threads);
+            b.set_cut(cut);
+            for n in [0, 100, 7500] {
+                for s in [&starts[..], &few[..], &[]] {
+                    let (mut p, mut x) = (0, 0);
+                    for t in 0..threads {
+                        let (q, r) = (b.parts(t), b.slots(t, n, s));
+                        assert_eq!((q.start, r.start), (p, x), "cut {cut:?}, thread {t}, n {n}");
+                        assert!(r.start.is_multiple_of(CHUNK) || r.start == n);
+                        (p, x) = (q.end, r.end);
                     }
+                    assert_eq!((p, x), (PAIR_PARTS, n), "cut {cut:?}");
                 }
             }
         }

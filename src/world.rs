@@ -1746,11 +1746,32 @@ mod tests {
     /// Where the team's threads cut the pair parts and the particles ([`Balance`]) changes no
     /// result: a run on two and three threads whose cuts move every few steps (a thread with
     /// no part, with all of them, in between) is bit for bit the run on one thread.
+    ///
+    /// Also with fewer pairs than parts (the empty parts' bands start at slot 0).
     #[test]
     fn the_cut_among_the_threads_changes_nothing() {
-        let run = |threads: usize| -> String {
+        let w_pairs = |make: &dyn Fn() -> World| {
+            let mut w = make();
+            w.rebuild();
+            w.nl.len()
+        };
+        // The pile spread on a grid of 3 cm, but for a chain of six touching beans above it (in
+        // the last slots: the empty parts' bands start at 0, below the others').
+        let sparse = || {
             let mut w = pile_world();
+            for (i, x) in w.particles.pos.iter_mut().enumerate() {
+                *x = match i {
+                    0..6 => Vector::new(0.005 * i as Real, 1.0),
+                    _ => Vector::new(0.03 * (i % 40) as Real, 0.03 * (i / 40) as Real),
+                };
+            }
+            w
+        };
+        // (The state, and the steps with fewer pairs than parts, but some.)
+        let run = |make: &dyn Fn() -> World, threads: usize| -> (String, usize) {
+            let mut w = make();
             w.set_threads(threads);
+            let mut few = 0;
             for s in 0..300 {
                 if threads > 1 && s % 5 == 0 {
                     w.size_balance();
@@ -1766,13 +1787,19 @@ mod tests {
                 } else {
                     w.step_deferring_kick();
                 }
+                few += (1..PAIR_PARTS).contains(&w.nl.len()) as usize;
             }
-            assert!(w.nl.builds > 2, "{} builds", w.nl.builds);
-            serde_json::to_string(&w.export()).expect("a state")
+            assert!(w.nl.builds > 1, "{} builds", w.nl.builds);
+            (serde_json::to_string(&w.export()).expect("a state"), few)
         };
-        let one = run(1);
-        assert!(run(2) == one, "two threads, moving cuts");
-        assert!(run(3) == one, "three threads, moving cuts");
+        let (one, few) = run(&pile_world, 1);
+        assert!(few == 0 && w_pairs(&pile_world) > 100 * PAIR_PARTS);
+        assert!(run(&pile_world, 2).0 == one, "two threads, moving cuts");
+        assert!(run(&pile_world, 3).0 == one, "three threads, moving cuts");
+        let (one, few) = run(&sparse, 1);
+        assert!(few > 100, "{few} steps with fewer pairs than parts");
+        assert!(run(&sparse, 2).0 == one, "two threads, few pairs");
+        assert!(run(&sparse, 3).0 == one, "three threads, few pairs");
     }
 
     /// `acc_zero` holds only while every pair sum is zero (the pair loop then skips zeroing its
