@@ -230,11 +230,6 @@ impl Team {
         (t * c / size * CHUNK).min(n)..((t + 1) * c / size * CHUNK).min(n)
     }
 
-    /// The indices thread `t` takes in [`Team::for_each_index`] of `count` indices.
-    pub fn share(&self, t: usize, count: usize) -> Range<usize> {
-        t * count / self.size..(t + 1) * count / self.size
-    }
-
     /// Runs `f(index)` for every index in `0..count`; thread `t` of `T` takes the indices
     /// `t count / T .. (t + 1) count / T`, in order.
     pub fn for_each_index<F>(&self, count: usize, f: F)
