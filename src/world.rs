@@ -1160,16 +1160,22 @@ impl DriftView {
                 // Their forces are added up into a block buffer, not stored: until the next
                 // step's own pass (or `complete_kick`) nothing reads them.
                 let cut = k.n.clamp(r.start, r.end);
-                let mut cand = self.sums_of.candidates(r.start..cut);
                 let mut f = [Vector::zeros(); UPDATE_BLOCK];
                 let mut t = [ang_zero(); UPDATE_BLOCK];
-                for a in (r.start..cut).step_by(UPDATE_BLOCK) {
+                take(self.drift(cut..r.end, None, None));
+                // The blocks from the last to the first (each particle's update is its own,
+                // so the order changes no bit): the pair loop that made these sums ended with
+                // the last slots, whose data are then still in this core's cache, and the next
+                // pair loop starts with the first slots, which this pass leaves there.
+                let blocks = (cut - r.start).div_ceil(UPDATE_BLOCK);
+                for b in (0..blocks).rev() {
+                    let a = r.start + b * UPDATE_BLOCK;
                     let e = (a + UPDATE_BLOCK).min(cut);
                     let (f, t) = (&mut f[..e - a], &mut t[..e - a]);
-                    cand = self.sums_of.add_up(a..e, cand, f, t);
+                    self.sums_of
+                        .add_up(a..e, self.sums_of.candidates(a..e), f, t);
                     take(self.drift(a..e, Some((f, t)), Some((k.gravity, k.dt))));
                 }
-                take(self.drift(cut..r.end, None, None));
             }
             None => take(self.drift(r, None, None)),
         }
