@@ -11,7 +11,11 @@
 //!
 //! The step takes no lock, allocates nothing once the buffers are warm, and gives bitwise the
 //! same result on any number of threads (see [`crate::parallel`]): the loops run on the world's
-//! [`Team`], whose threads live across steps.
+//! [`Team`], whose threads live across steps. A step that leaves its last pass to the next
+//! ([`World::step_deferring_kick`]) runs 1 and 3 as one job on the team
+//! ([`World::kick_drift_and_pairs`]): a thread done with its kick-drift makes the pair parts
+//! that read only its own particles while the others finish theirs, and undoes them where 2 is
+//! due.
 
 use crate::balance::Balance;
 use crate::contact::{contact_force, ContactLaw};
@@ -26,7 +30,17 @@ use crate::parallel::{SharedMut, Team};
 use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
 use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
+
+/// Adds one to its counter when dropped (also while unwinding).
+struct Count<'a>(&'a AtomicUsize);
+
+impl Drop for Count<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_add(1, Ordering::Release);
+    }
+}
 
 /// Fixed parts of the guard's scans ([`World::max_overlap_ratio`], [`World::elastic_energy`]):
 /// they fix the order of the sums, so the result does not depend on the thread count.
@@ -170,6 +184,13 @@ pub struct World {
     /// Zero the bands before every pair loop all the same (for the test of `acc_zero`).
     #[cfg(test)]
     always_zero_bands: bool,
+    /// The springs (m) of the pair parts a thread made ahead of the rebuild decision
+    /// ([`World::kick_drift_and_pairs`]), per pair, to restore them when a rebuild is due.
+    ahead_springs: Vec<Tangent>,
+    /// Make every part that can be made ahead of the rebuild decision ahead of it, whatever
+    /// the other threads' progress (for the tests of [`World::kick_drift_and_pairs`]).
+    #[cfg(test)]
+    always_ahead: bool,
 }
 
 /// A velocity-Verlet step's last pass, left for the next step's kick-drift to make in its own
@@ -234,6 +255,9 @@ impl World {
             acc_zero: true,
             #[cfg(test)]
             always_zero_bands: false,
+            ahead_springs: Vec::new(),
+            #[cfg(test)]
+            always_ahead: false,
         }
     }
 
@@ -440,7 +464,21 @@ impl World {
                 removed += self.rebuild();
                 self.evaluate_forces(false, false);
             }
-            self.kick_drift();
+            if defer_kick && !self.needs_rebuild {
+                match self.kick_drift_and_pairs() {
+                    Some(true) => {
+                        self.leave_kick_due();
+                        self.time += self.dt;
+                        self.steps += 1;
+                        return removed;
+                    }
+                    // The kick-drift is made and a rebuild due: as below.
+                    Some(false) => {}
+                    None => self.kick_drift(),
+                }
+            } else {
+                self.kick_drift();
+            }
         } else {
             self.complete_kick();
         }
@@ -500,15 +538,21 @@ impl World {
     fn evaluate_forces(&mut self, update: bool, defer_kick: bool) {
         self.pair_forces();
         if update && defer_kick && self.integrator.is_verlet() {
-            // The sums and the kick are made by the next step's kick-drift.
-            self.pending_kick = Some(PendingKick {
-                n: self.particles.len(),
-                dt: self.dt,
-                gravity: self.gravity,
-            });
+            self.leave_kick_due();
         } else {
             self.particle_passes(update);
+            self.forces_valid = true;
         }
+    }
+
+    /// After the pair loop of a step that leaves its last pass due: the sums and the kick are
+    /// made by the next step's kick-drift.
+    fn leave_kick_due(&mut self) {
+        self.pending_kick = Some(PendingKick {
+            n: self.particles.len(),
+            dt: self.dt,
+            gravity: self.gravity,
+        });
         self.forces_valid = true;
     }
 
@@ -603,6 +647,149 @@ impl World {
             unsafe { clocks.range(t..t + 1)[0].busy += start.elapsed().as_secs_f64() };
         });
         self.balance.step_done();
+    }
+
+    /// [`World::kick_drift`] and [`World::pair_forces`] of a step that leaves its last pass
+    /// due, in one job on the team instead of two, with the same results bit for bit.
+    ///
+    /// Between the two, every thread needs every other's kick-drift: a particle that moved more
+    /// than half the skin means a rebuild before any pair force. With two jobs the thread whose
+    /// kick-drift ends first waits for the others; the threads' shares are cut to even out the
+    /// two jobs' sum ([`Balance`]), not each job, and on the reference scene one thread's
+    /// kick-drift took about 6 us (a fifth) longer than the other's while its pair loop took
+    /// as much less. Here a thread that is done with its kick-drift makes its first pair parts
+    /// while the others are still at theirs, each part only when all the particles it reads and
+    /// all the sums it writes are this thread's own (its band lies in the thread's slots), and
+    /// with that part's springs kept first. When every kick-drift is done: if a particle moved
+    /// too far, the springs of the parts made ahead are put back and their sums zeroed, and the
+    /// caller rebuilds and makes the pair loop as [`World::step_with`] always did; else each
+    /// thread makes its remaining parts and its wall contacts. Each part's results depend only
+    /// on its inputs, so the order in which its thread makes them changes no bit.
+    ///
+    /// Returns `None` where the team cannot run threads that wait on each other (one thread, a
+    /// serial team): nothing is done. `Some(true)`: the step's forces are made. `Some(false)`:
+    /// the kick-drift is made and a rebuild is due.
+    fn kick_drift_and_pairs(&mut self) -> Option<bool> {
+        let threads = self.team.size();
+        let n = self.particles.len();
+        // The kick-drift reads the sums and wall contacts as the last evaluation left them:
+        // only where preparing the pair loop first changes none of them (no particle added
+        // or removed since).
+        let prepared = self.acc.len() == PAIR_PARTS * n
+            && self.wall_mask.len() == n
+            && self.wall_f.len() == n
+            && self.part_slots.len() == PAIR_PARTS
+            && self.part_slots.iter().all(|r| r.end <= n);
+        if threads < 2 || !prepared {
+            return None;
+        }
+        self.prepare_pair_outputs();
+        self.prepare_particle_loop();
+        self.size_balance();
+        let due = self.pending_kick;
+        let consumes = due.is_some();
+        let d = self.drift_view();
+        let mut pv = self.pair_view();
+        // The kick-drift's pass due zeroes the sums it adds up, before the pair loop runs.
+        pv.zeroed |= consumes && !self.always_zero();
+        let wv = self.wall_view();
+        let m = self.nl.len();
+        if self.ahead_springs.len() != m {
+            self.ahead_springs.resize(m, tangent_zero());
+        }
+        let always_ahead = self.always_ahead();
+        let kept = SharedMut::new(&mut self.ahead_springs);
+        let flags = SharedMut::new(&mut self.span_flags);
+        let low = SharedMut::new(&mut self.span_low);
+        let clocks = SharedMut::new(&mut self.balance.clocks);
+        let drifted = AtomicUsize::new(0);
+        let (b, starts) = (&self.balance, &self.part_slots);
+        let ran = self.team.run_concurrent(&|t| {
+            let start = std::time::Instant::now();
+            let mine = b.slots(t, n, starts);
+            {
+                // Counted also if the kick-drift panics, so that no thread waits forever.
+                let _count = Count(&drifted);
+                // SAFETY: the threads' slots are disjoint; entry t of each is thread t's.
+                unsafe {
+                    let (moved, lowest) = d.run(mine.clone());
+                    flags.range(t..t + 1)[0] = moved;
+                    low.range(t..t + 1)[0] = lowest;
+                }
+            }
+            let parts = b.parts(t);
+            let mut ahead = parts.start;
+            while ahead < parts.end
+                && (always_ahead || drifted.load(Ordering::Acquire) < threads)
+                && starts[ahead].start >= mine.start
+                && starts[ahead].end <= mine.end
+            {
+                // SAFETY: the part reads only particles of this thread's slots, which its
+                // kick-drift has made, and writes only its own springs and sums (its band, in
+                // this thread's slots, whose sums the kick-drift has consumed).
+                unsafe {
+                    let r = pv.pairs(ahead);
+                    kept.range(r.clone()).copy_from_slice(pv.spring.get(r));
+                    pv.part(ahead);
+                }
+                ahead += 1;
+            }
+            // (The wait is not this thread's work: the balance compares work.)
+            let waited = std::time::Instant::now();
+            while drifted.load(Ordering::Acquire) < threads {
+                std::hint::spin_loop();
+            }
+            let waited = waited.elapsed();
+            // SAFETY: every thread wrote its flag before counting itself (Release / Acquire).
+            let rebuild = (0..threads).any(|u| unsafe { flags.get(u..u + 1)[0] });
+            if rebuild {
+                for q in parts.start..ahead {
+                    // SAFETY: part q is this thread's.
+                    unsafe { pv.undo(q, kept.get(pv.pairs(q))) }
+                }
+            } else {
+                for q in ahead..parts.end {
+                    // SAFETY: every kick-drift is done; parts write disjoint ranges.
+                    unsafe { pv.part(q) }
+                }
+                // SAFETY: the threads' slots are disjoint.
+                unsafe { wv.run(mine) }
+            }
+            // SAFETY: clock t belongs to thread t alone.
+            unsafe { clocks.range(t..t + 1)[0].busy += (start.elapsed() - waited).as_secs_f64() };
+        });
+        if !ran {
+            self.pending_kick = due;
+            return None;
+        }
+        if consumes {
+            self.acc_zero = true;
+        }
+        self.gather_lowest();
+        if self.span_flags[..threads].iter().any(|&m| m) {
+            self.needs_rebuild = true;
+            return Some(false);
+        }
+        self.acc_zero = false;
+        self.balance.step_done();
+        Some(true)
+    }
+
+    /// Whether every pair loop zeroes its bands first (a test's setting).
+    fn always_zero(&self) -> bool {
+        #[cfg(test)]
+        return self.always_zero_bands;
+        #[cfg(not(test))]
+        false
+    }
+
+    /// Whether [`World::kick_drift_and_pairs`] makes every part it can ahead (a test's
+    /// setting).
+    fn always_ahead(&self) -> bool {
+        #[cfg(test)]
+        return self.always_ahead;
+        #[cfg(not(test))]
+        false
     }
 
     /// The wall contacts alone ([`World::pair_forces`] makes them too), for the kernel
@@ -1248,6 +1435,25 @@ struct PairView {
 }
 
 impl PairView {
+    /// The pairs of part `q` (indices into the list).
+    fn pairs(&self, q: usize) -> Range<usize> {
+        let m = self.first.len();
+        q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS
+    }
+
+    /// Undoes [`PairView::part`] `q`: its springs set back to `kept` (those before it), its
+    /// sums zeroed. Its forces, when kept, are left: the next pair loop writes them all.
+    ///
+    /// # Safety
+    /// As [`PairView::part`].
+    unsafe fn undo(&self, q: usize, kept: &[Tangent]) {
+        let n = self.pos.len();
+        self.spring.range(self.pairs(q)).copy_from_slice(kept);
+        let slots = self.part_slots.all()[q].clone();
+        let acc = self.acc.range(q * n + slots.start..q * n + slots.end);
+        std::ptr::write_bytes(acc.as_mut_ptr(), 0, acc.len());
+    }
+
     /// Part `q` of the list: its sums zeroed, then its pairs.
     ///
     /// # Safety
@@ -1685,6 +1891,9 @@ mod tests {
         let run = |defer: bool, threads: usize| -> String {
             let mut w = walled();
             w.set_threads(threads);
+            // Three threads: every pair part made ahead of the rebuild decision where it can
+            // be (undone at each rebuild), see `kick_drift_and_pairs`.
+            w.always_ahead = threads == 3;
             let mut contacts = 0;
             for s in 0..400 {
                 match s {
@@ -1724,6 +1933,10 @@ mod tests {
         let plain = run(false, 1);
         assert!(run(true, 1) == plain, "deferred kicks, one thread");
         assert!(run(true, 2) == plain, "deferred kicks, two threads");
+        assert!(
+            run(true, 3) == plain,
+            "deferred kicks, parts made ahead, three threads"
+        );
         // A pass due: half-step velocities, forces not added up, until it is made.
         let mut a = walled();
         for _ in 0..5 {
