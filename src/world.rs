@@ -755,8 +755,9 @@ impl World {
                 // SAFETY: the threads' slots are disjoint.
                 unsafe { wv.run(mine) }
             }
+            let busy = start.elapsed().saturating_sub(waited);
             // SAFETY: clock t belongs to thread t alone.
-            unsafe { clocks.range(t..t + 1)[0].busy += (start.elapsed() - waited).as_secs_f64() };
+            unsafe { clocks.range(t..t + 1)[0].busy += busy.as_secs_f64() };
         });
         if !ran {
             self.pending_kick = due;
