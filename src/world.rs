@@ -861,10 +861,7 @@ impl World {
             part_slots: SharedMut::new(&mut self.part_slots),
             part_near: self.nl.part_near(),
             record: self.record_pair_forces,
-            #[cfg(not(test))]
-            zeroed: self.acc_zero,
-            #[cfg(test)]
-            zeroed: self.acc_zero && !self.always_zero_bands,
+            zeroed: self.acc_zero && !self.always_zero(),
         }
     }
 
