@@ -323,6 +323,11 @@ impl World {
         });
     }
 
+    /// Whether the last particle job flagged a particle that moved more than half the skin.
+    fn span_moved(&self) -> bool {
+        self.span_flags[..self.team.size()].iter().any(|&m| m)
+    }
+
     fn gather_lowest(&mut self) {
         self.lowest_y = self.span_low[..self.team.size()]
             .iter()
@@ -459,6 +464,8 @@ impl World {
 
     fn step_with(&mut self, defer_kick: bool) -> usize {
         let mut removed = 0;
+        // Whether the one job made this step's forces already.
+        let mut forces_made = false;
         if self.integrator.is_verlet() {
             if !self.forces_valid {
                 removed += self.rebuild();
@@ -468,9 +475,7 @@ impl World {
                 match self.kick_drift_and_pairs() {
                     Some(true) => {
                         self.leave_kick_due();
-                        self.time += self.dt;
-                        self.steps += 1;
-                        return removed;
+                        forces_made = true;
                     }
                     // The kick-drift is made and a rebuild due: as below.
                     Some(false) => {}
@@ -482,10 +487,12 @@ impl World {
         } else {
             self.complete_kick();
         }
-        if self.needs_rebuild {
-            removed += self.rebuild();
+        if !forces_made {
+            if self.needs_rebuild {
+                removed += self.rebuild();
+            }
+            self.evaluate_forces(true, defer_kick);
         }
-        self.evaluate_forces(true, defer_kick);
         self.time += self.dt;
         self.steps += 1;
         removed
@@ -500,9 +507,7 @@ impl World {
         let d = self.drift_view();
         // SAFETY: the shares are disjoint.
         self.particle_job(n, |r| unsafe { d.run(r) });
-        if self.span_flags[..self.team.size()].iter().any(|&m| m) {
-            self.needs_rebuild = true;
-        }
+        self.needs_rebuild |= self.span_moved();
         if consumes {
             self.acc_zero = true;
         }
@@ -767,7 +772,7 @@ impl World {
             self.acc_zero = true;
         }
         self.gather_lowest();
-        if self.span_flags[..threads].iter().any(|&m| m) {
+        if self.span_moved() {
             self.needs_rebuild = true;
             return Some(false);
         }
@@ -889,9 +894,7 @@ impl World {
         if update && integ.two_step() {
             self.gather_lowest();
             self.two_step_started = true;
-            if self.span_flags[..self.team.size()].iter().any(|&m| m) {
-                self.needs_rebuild = true;
-            }
+            self.needs_rebuild |= self.span_moved();
         }
     }
 
