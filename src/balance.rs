@@ -125,6 +125,12 @@ impl Balance {
         self.cut.copy_from_slice(cut);
     }
 
+    /// Steps until the next look at the threads' times (at least one): a job that runs
+    /// several steps with the cuts fixed stops there.
+    pub fn steps_to_look(&self) -> u32 {
+        WINDOW.saturating_sub(self.steps).max(1)
+    }
+
     /// After a step: every [`WINDOW`] steps, a look at the threads' times (see the module).
     pub fn step_done(&mut self) {
         self.steps += 1;

@@ -59,6 +59,13 @@ pub trait Process: Send {
     fn before_step(&mut self, _world: &mut World, _log: &mut RunLog) {}
     /// Called after each step.
     fn after_step(&mut self, _world: &mut World, _log: &mut RunLog) {}
+    /// `Some(y)`: the process does nothing before or after a step as long as every particle
+    /// centre stays at or above `y` (m; minus infinity: whatever the particles do), so the run
+    /// loop may make several steps between its calls ([`Scene::steps_deferring_kick`]);
+    /// `None` (the default): it must be called around every step.
+    fn quiet_below(&self, _world: &World) -> Option<Real> {
+        None
+    }
     /// The process's own state, for saved states (default: none).
     fn save(&self) -> serde_json::Value {
         serde_json::Value::Null
@@ -80,6 +87,9 @@ pub struct Settle {
 }
 
 impl Process for Settle {
+    fn quiet_below(&self, _w: &World) -> Option<Real> {
+        self.done.then_some(Real::NEG_INFINITY)
+    }
     fn before_step(&mut self, w: &mut World, log: &mut RunLog) {
         if !self.done && w.time >= -0.5 * w.dt {
             w.pp = self.pp;
@@ -98,6 +108,9 @@ pub struct Gate {
 }
 
 impl Process for Gate {
+    fn quiet_below(&self, w: &World) -> Option<Real> {
+        (!w.walls.list[self.wall].active).then_some(Real::NEG_INFINITY)
+    }
     fn before_step(&mut self, w: &mut World, log: &mut RunLog) {
         if w.walls.list[self.wall].active && w.time >= -0.5 * w.dt {
             w.walls.list[self.wall].active = false;
@@ -281,6 +294,36 @@ impl Scene {
     /// nothing reads the velocities or forces before the next one.
     pub fn step_deferring_kick(&mut self) {
         self.step_with(true);
+    }
+
+    /// Up to `k` steps of [`Scene::step_deferring_kick`], the same run bit for bit: where every
+    /// process is quiet ([`Process::quiet_below`]) and no pressure is measured, the world makes
+    /// them in one go ([`World::run_deferring`], which stops where a process would act), with
+    /// the processes called before the first and after the last. Returns the steps made (at
+    /// least one where `k` > 0).
+    pub fn steps_deferring_kick(&mut self, k: u64) -> u64 {
+        let mut below = Real::NEG_INFINITY;
+        for p in &self.procs {
+            match p.quiet_below(&self.world) {
+                Some(y) => below = below.max(y),
+                None => below = Real::NAN,
+            }
+        }
+        if k == 0 {
+            return 0;
+        }
+        if k == 1 || below.is_nan() || self.pressure.is_some() {
+            self.step_deferring_kick();
+            return 1;
+        }
+        for p in self.procs.iter_mut() {
+            p.before_step(&mut self.world, &mut self.log);
+        }
+        let made = self.world.run_deferring(k, below);
+        for p in self.procs.iter_mut() {
+            p.after_step(&mut self.world, &mut self.log);
+        }
+        made
     }
 
     fn step_with(&mut self, defer_kick: bool) {
@@ -837,18 +880,22 @@ pub fn run(
                 break;
             }
             save_cache(&mut scene, &mut need_cache, scn);
-            particle_steps += scene.world.particles.len() as f64;
-            // The velocities after this step are read only where it is checked or recorded
-            // (or is the last): elsewhere its last pass (forces added up, second half-kick) is
-            // left to the next step's kick-drift.
-            let next = scene.world.steps + 1;
-            if next.is_multiple_of(guard_every)
-                || next.is_multiple_of(frame_every)
-                || next >= total_steps
-            {
+            let len = scene.world.particles.len() as f64;
+            // The velocities after a step are read only where it is checked or recorded (or
+            // is the last): elsewhere its last pass (forces added up, second half-kick) is left
+            // to the next step's kick-drift, and the steps up to the next checked one may run
+            // in one go.
+            let now = scene.world.steps;
+            let checked = [guard_every, frame_every]
+                .iter()
+                .map(|&e| (now / e + 1) * e)
+                .fold(total_steps, u64::min);
+            if checked <= now + 1 {
                 scene.step();
+                particle_steps += len;
             } else {
-                scene.step_deferring_kick();
+                let made = scene.steps_deferring_kick(checked - now - 1);
+                particle_steps += len * made as f64;
             }
             while sent_events < scene.log.events.len() {
                 let (t, text) = scene.log.events[sent_events].clone();

@@ -125,6 +125,9 @@ impl Inflow {
 }
 
 impl Process for Inflow {
+    fn quiet_below(&self, _w: &World) -> Option<Real> {
+        (self.next >= self.sequence.len()).then_some(Real::NEG_INFINITY)
+    }
     fn before_step(&mut self, w: &mut World, log: &mut RunLog) {
         if self.next >= self.sequence.len() || w.time < 0.0 {
             return;
@@ -255,6 +258,10 @@ impl Outflow {
 }
 
 impl Process for Outflow {
+    /// Quiet while no bean waits to re-enter and none falls below the removal depth.
+    fn quiet_below(&self, _w: &World) -> Option<Real> {
+        self.queue.is_empty().then_some(self.y_remove)
+    }
     fn before_step(&mut self, w: &mut World, log: &mut RunLog) {
         if self.queue.is_empty() {
             return;

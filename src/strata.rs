@@ -29,6 +29,9 @@ impl Strata {
 }
 
 impl Process for Strata {
+    fn quiet_below(&self, _w: &World) -> Option<Real> {
+        self.done.then_some(Real::NEG_INFINITY)
+    }
     fn before_step(&mut self, w: &mut World, log: &mut RunLog) {
         if !self.done && w.time >= -0.5 * w.dt {
             for i in 0..w.particles.len() {

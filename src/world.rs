@@ -30,7 +30,7 @@ use crate::parallel::{SharedMut, Team};
 use crate::particles::{Particles, WallSpring, MAX_WALL_CONTACTS};
 use crate::walls::{WallPart, Walls};
 use std::ops::Range;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 
 /// Adds one to its counter when dropped (also while unwinding).
@@ -39,6 +39,66 @@ struct Count<'a>(&'a AtomicUsize);
 impl Drop for Count<'_> {
     fn drop(&mut self) {
         self.0.fetch_add(1, Ordering::Release);
+    }
+}
+
+/// Spins until `done()` holds, and returns true; false as soon as `abort` is set. After
+/// 200 us it yields the core at each look: with more threads than cores (`--threads 3` on two)
+/// the thread waited for may need it (a pure spin made such a run 50 times slower).
+fn spin_until(done: &dyn Fn() -> bool, abort: &AtomicBool) -> bool {
+    let mut spins = 0u32;
+    let mut since: Option<std::time::Instant> = None;
+    while !done() {
+        if abort.load(Ordering::Relaxed) {
+            return false;
+        }
+        spins = spins.wrapping_add(1);
+        if spins.is_multiple_of(256) {
+            let t0 = *since.get_or_insert_with(std::time::Instant::now);
+            if t0.elapsed() > std::time::Duration::from_micros(200) {
+                std::thread::yield_now();
+                continue;
+            }
+        }
+        std::hint::spin_loop();
+    }
+    true
+}
+
+/// Sets its flag when dropped while its thread unwinds from a panic.
+struct AbortOnPanic<'a>(&'a AtomicBool);
+
+impl Drop for AbortOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+/// One thread's progress through the steps of one job of [`World::run_deferring`], on cache
+/// lines of its own: written by that thread alone (plain stores, Release), read by the others.
+#[repr(align(128))]
+#[derive(Debug, Default)]
+struct Progress {
+    /// The last step of the job (counted from 1) whose kick-drift this thread has made.
+    drifted: AtomicU64,
+    /// The last step of the job whose pair parts and wall contacts this thread has made.
+    paired: AtomicU64,
+    /// Per step parity: whether a particle of this thread's slots moved more than half the
+    /// skin in that step's kick-drift, and the lowest centre height there (m, as bits). (A
+    /// thread can be at most one step ahead of another's reading of these.)
+    moved: [AtomicBool; 2],
+    low: [AtomicU64; 2],
+}
+
+/// The threads' [`Progress`] (a clone starts afresh: it holds nothing between jobs).
+#[derive(Debug, Default)]
+struct Meeting(Vec<Progress>);
+
+impl Clone for Meeting {
+    fn clone(&self) -> Self {
+        Meeting((0..self.0.len()).map(|_| Progress::default()).collect())
     }
 }
 
@@ -187,6 +247,8 @@ pub struct World {
     /// The springs (m) of the pair parts a thread made ahead of the rebuild decision
     /// ([`World::kick_drift_and_pairs`]), per pair, to restore them when a rebuild is due.
     ahead_springs: Vec<Tangent>,
+    /// The threads' progress in a job of several steps ([`World::run_deferring`]).
+    meeting: Meeting,
     /// Make every part that can be made ahead of the rebuild decision ahead of it, whatever
     /// the other threads' progress (for the tests of [`World::kick_drift_and_pairs`]).
     #[cfg(test)]
@@ -256,6 +318,7 @@ impl World {
             #[cfg(test)]
             always_zero_bands: false,
             ahead_springs: Vec::new(),
+            meeting: Meeting::default(),
             #[cfg(test)]
             always_ahead: false,
         }
@@ -708,6 +771,7 @@ impl World {
         let low = SharedMut::new(&mut self.span_low);
         let clocks = SharedMut::new(&mut self.balance.clocks);
         let drifted = AtomicUsize::new(0);
+        let never = AtomicBool::new(false);
         let (b, starts) = (&self.balance, &self.part_slots);
         let ran = self.team.run_concurrent(&|t| {
             let start = std::time::Instant::now();
@@ -741,9 +805,8 @@ impl World {
             }
             // (The wait is not this thread's work: the balance compares work.)
             let waited = std::time::Instant::now();
-            while drifted.load(Ordering::Acquire) < threads {
-                std::hint::spin_loop();
-            }
+            // (A panicking thread counts itself: this cannot wait forever.)
+            spin_until(&|| drifted.load(Ordering::Acquire) >= threads, &never);
             let waited = waited.elapsed();
             // SAFETY: every thread wrote its flag before counting itself (Release / Acquire).
             let rebuild = (0..threads).any(|u| unsafe { flags.get(u..u + 1)[0] });
@@ -779,6 +842,236 @@ impl World {
         self.acc_zero = false;
         self.balance.step_done();
         Some(true)
+    }
+
+    /// Up to `k` steps of [`World::step_deferring_kick`], with the same results bit for bit;
+    /// stops after a step whose lowest particle centre is not at or above `stop_below` (m)
+    /// (what a process waits for, see `driver::Process::quiet_below`) and after a step that
+    /// rebuilt the neighbour list. Returns the steps made (at least one where `k` > 0).
+    ///
+    /// With a team that can run threads waiting on each other, the steps run in one job
+    /// ([`World::steps_in_one_job`]); elsewhere one step is made.
+    pub fn run_deferring(&mut self, k: u64, stop_below: Real) -> u64 {
+        if k == 0 {
+            return 0;
+        }
+        if k > 1 && self.integrator.is_verlet() && self.forces_valid && !self.needs_rebuild {
+            if let Some((made, rebuild)) = self.steps_in_one_job(k, stop_below) {
+                if !rebuild {
+                    return made;
+                }
+                // The last step's kick-drift is made and a particle moved too far: its
+                // rebuild and pair loop, as in `step_with`.
+                self.needs_rebuild = true;
+                self.rebuild();
+                self.evaluate_forces(true, true);
+                self.time += self.dt;
+                self.steps += 1;
+                return made + 1;
+            }
+        }
+        self.step_with(true);
+        1
+    }
+
+    /// Consecutive steps of [`World::kick_drift_and_pairs`] in one job on the team, without
+    /// the hand-back to the caller between them, so that no thread waits at the end of a step
+    /// for the others: each waits only for what it reads. In a step, thread `t` (its parts
+    /// and slots as in [`World::kick_drift_and_pairs`]):
+    /// - makes the kick-drift of its slots from the last block to the first; the blocks that
+    ///   the bands of lower threads' parts cover (their sums, and particles those parts read)
+    ///   wait until those threads have made the last step's pair loop;
+    /// - makes pair parts ahead while the others' kick-drifts are not all done (as
+    ///   [`World::kick_drift_and_pairs`]), then, with every kick-drift of the step done: when a
+    ///   particle moved too far, undoes them and the job ends (the caller rebuilds and makes
+    ///   the pair loop); else makes its remaining parts and its wall contacts;
+    /// - goes on to the next step, unless this was the `k`-th or the lowest centre of the
+    ///   step is not at or above `stop_below`.
+    ///
+    /// The threads agree on where the job ends: each decides on every thread's kick-drift
+    /// report of the step. A part of thread `t` reads only particles of thread `t` and of
+    /// higher threads, and a kick-drift consumes the sums of its own thread's parts and of
+    /// lower ones', so the waits above order every read after its write, and every update
+    /// after the reads of the values it replaces. At most `k` is the balance's steps to its
+    /// next look (the cuts stay fixed in a job).
+    ///
+    /// Returns `None` where nothing was done (see [`World::kick_drift_and_pairs`]), else the
+    /// steps completed and whether the next one's kick-drift is made with a rebuild due.
+    fn steps_in_one_job(&mut self, k: u64, stop_below: Real) -> Option<(u64, bool)> {
+        let threads = self.team.size();
+        let n = self.particles.len();
+        let prepared = self.acc.len() == PAIR_PARTS * n
+            && self.wall_mask.len() == n
+            && self.wall_f.len() == n
+            && self.part_slots.len() == PAIR_PARTS
+            && self.part_slots.iter().all(|r| r.end <= n);
+        if threads < 2 || !prepared {
+            return None;
+        }
+        self.prepare_pair_outputs();
+        self.prepare_particle_loop();
+        self.size_balance();
+        let k = k.min(self.balance.steps_to_look() as u64);
+        if k < 2 {
+            return None;
+        }
+        if self.meeting.0.len() != threads {
+            self.meeting = Meeting((0..threads).map(|_| Progress::default()).collect());
+        }
+        for p in &self.meeting.0 {
+            p.drifted.store(0, Ordering::Relaxed);
+            p.paired.store(0, Ordering::Relaxed);
+        }
+        let due = self.pending_kick;
+        let consumes = due.is_some();
+        let first_drift = self.drift_view();
+        // From the second step on, the step before left its last pass due.
+        let next_drift = DriftView {
+            due: Some(PendingKick {
+                n,
+                dt: self.dt,
+                gravity: self.gravity,
+            }),
+            ..first_drift
+        };
+        let mut first_pairs = self.pair_view();
+        first_pairs.zeroed |= consumes && !self.always_zero();
+        let next_pairs = PairView {
+            zeroed: !self.always_zero(),
+            ..first_pairs
+        };
+        let wv = self.wall_view();
+        let m = self.nl.len();
+        if self.ahead_springs.len() != m {
+            self.ahead_springs.resize(m, tangent_zero());
+        }
+        let always_ahead = self.always_ahead();
+        let kept = SharedMut::new(&mut self.ahead_springs);
+        let clocks = SharedMut::new(&mut self.balance.clocks);
+        let abort = AtomicBool::new(false);
+        let (b, starts, meet) = (&self.balance, &self.part_slots, &self.meeting.0);
+        // False if another thread panicked meanwhile.
+        let wait = |done: &dyn Fn() -> bool| spin_until(done, &abort);
+        let ran = self.team.run_concurrent(&|t| {
+            let _guard = AbortOnPanic(&abort);
+            let mine = b.slots(t, n, starts);
+            let parts = b.parts(t);
+            // The slots of this thread that lower threads' parts read (their bands).
+            let foreign_top = (0..parts.start)
+                .map(|q| starts[q].end)
+                .max()
+                .unwrap_or(0)
+                .clamp(mine.start, mine.end);
+            let me = &meet[t];
+            let mut busy = std::time::Duration::ZERO;
+            for j in 1..=k {
+                let start = std::time::Instant::now();
+                let mut waited = std::time::Duration::ZERO;
+                let (d, pv) = if j == 1 {
+                    (first_drift, first_pairs)
+                } else {
+                    (next_drift, next_pairs)
+                };
+                // SAFETY (kick-drift): the threads' slots are disjoint; the blocks that lower
+                // threads' parts read or sum into are made after those parts (the wait).
+                let (top_moved, top_low) = unsafe { d.run(foreign_top..mine.end) };
+                let w0 = std::time::Instant::now();
+                if !wait(&|| {
+                    meet[..t]
+                        .iter()
+                        .all(|u| u.paired.load(Ordering::Acquire) >= j - 1)
+                }) {
+                    return;
+                }
+                waited += w0.elapsed();
+                let (low_moved, low_low) = unsafe { d.run(mine.start..foreign_top) };
+                let parity = (j % 2) as usize;
+                me.moved[parity].store(top_moved | low_moved, Ordering::Relaxed);
+                me.low[parity].store(top_low.min(low_low).to_bits(), Ordering::Relaxed);
+                me.drifted.store(j, Ordering::Release);
+                let all_drifted = || meet.iter().all(|u| u.drifted.load(Ordering::Acquire) >= j);
+                let mut ahead = parts.start;
+                while ahead < parts.end
+                    && (always_ahead || !all_drifted())
+                    && starts[ahead].start >= mine.start
+                    && starts[ahead].end <= mine.end
+                {
+                    // SAFETY: as in `kick_drift_and_pairs`.
+                    unsafe {
+                        let r = pv.pairs(ahead);
+                        kept.range(r.clone()).copy_from_slice(pv.spring.get(r));
+                        pv.part(ahead);
+                    }
+                    ahead += 1;
+                }
+                let w1 = std::time::Instant::now();
+                if !wait(&all_drifted) {
+                    return;
+                }
+                waited += w1.elapsed();
+                // Every thread's report of this step (written before its `drifted`).
+                let rebuild = meet.iter().any(|u| u.moved[parity].load(Ordering::Relaxed));
+                if rebuild {
+                    for q in parts.start..ahead {
+                        // SAFETY: part q is this thread's.
+                        unsafe { pv.undo(q, kept.get(pv.pairs(q))) }
+                    }
+                    busy += start.elapsed().saturating_sub(waited);
+                    break;
+                }
+                for q in ahead..parts.end {
+                    // SAFETY: every kick-drift of the step is done; parts write disjoint
+                    // ranges, and the particles they read are not updated before they are
+                    // done (the higher threads wait for `paired`).
+                    unsafe { pv.part(q) }
+                }
+                // SAFETY: the threads' slots are disjoint.
+                unsafe { wv.run(mine.clone()) }
+                me.paired.store(j, Ordering::Release);
+                busy += start.elapsed().saturating_sub(waited);
+                let low = meet
+                    .iter()
+                    .map(|u| Real::from_bits(u.low[parity].load(Ordering::Relaxed)))
+                    .fold(
+                        Real::INFINITY,
+                        |a, b| if b < a || b.is_nan() { b } else { a },
+                    );
+                // (NaN heights stop it too.)
+                let above = low >= stop_below;
+                if j == k || !above {
+                    break;
+                }
+            }
+            // SAFETY: clock t belongs to thread t alone.
+            unsafe { clocks.range(t..t + 1)[0].busy += busy.as_secs_f64() };
+        });
+        if !ran {
+            self.pending_kick = due;
+            return None;
+        }
+        // Every thread made the same steps (a panic was raised by the team).
+        let last = self.meeting.0[0].drifted.load(Ordering::Acquire);
+        let completed = self.meeting.0[0].paired.load(Ordering::Acquire);
+        let parity = (last % 2) as usize;
+        for (t, p) in self.meeting.0.iter().enumerate() {
+            self.span_flags[t] = p.moved[parity].load(Ordering::Relaxed);
+            self.span_low[t] = Real::from_bits(p.low[parity].load(Ordering::Relaxed));
+        }
+        self.gather_lowest();
+        for _ in 0..completed {
+            self.time += self.dt;
+            self.steps += 1;
+            self.balance.step_done();
+        }
+        let rebuild = last > completed;
+        if rebuild {
+            // The last kick-drift consumed the sums; the parts made ahead were undone.
+            self.acc_zero = true;
+        } else {
+            self.acc_zero = false;
+            self.leave_kick_due();
+        }
+        Some((completed, rebuild))
     }
 
     /// Whether every pair loop zeroes its bands first (a test's setting).
@@ -1868,27 +2161,130 @@ mod tests {
     /// the run of plain steps, through rebuilds, a change of dt and of gravity, a removal, an
     /// added particle (which has no pass due) and on two threads; while a pass is due the
     /// velocities are the half-step ones, and `complete_kick` makes them the final ones.
+    /// The pile on a floor and against a side wall (wall contacts, with a shared corner).
+    fn walled_pile() -> World {
+        let mut w = pile_world();
+        let (lo, hi) = w.particles.pos.iter().fold(
+            (
+                Vector::repeat(Real::INFINITY),
+                Vector::repeat(-Real::INFINITY),
+            ),
+            |(lo, hi), x| (lo.inf(x), hi.sup(x)),
+        );
+        let corner = lo - Vector::repeat(0.002);
+        let floor = Vector::new(hi.x + 0.01, corner.y);
+        let top = Vector::new(corner.x, hi.y + 0.01);
+        w.walls
+            .push(crate::walls::Wall::new("floor", corner, floor));
+        w.walls.push(crate::walls::Wall::new("side", corner, top));
+        w.record_wall_forces = true;
+        w
+    }
+
+    /// A change to the world at some steps of the runs compared below: dt, gravity, a removal
+    /// and an added particle (which has no pass due).
+    fn change_at(w: &mut World, s: u64) {
+        match s {
+            100 => w.dt *= 0.8,
+            150 => w.gravity = Vector::new(1.0, -9.0),
+            200 => w.remove_particle(17),
+            250 => {
+                w.particles.push(
+                    &crate::particles::ParticleInit {
+                        radius: 0.003,
+                        pos: Vector::new(0.1, 0.4),
+                        vel: Vector::new(0.5, -1.0),
+                        omega: 3.0,
+                        class: 0,
+                    },
+                    1033.0,
+                    crate::particles::MassModel::Sphere,
+                );
+                w.mark_changed();
+            }
+            _ => {}
+        }
+    }
+
+    /// Steps run in one job each ([`World::run_deferring`]) give the run of single steps
+    /// bit for bit, on 2 and 3 threads, also with every part made ahead where it can be,
+    /// through rebuilds and the changes of `change_at` between jobs; a job stops after the
+    /// step whose lowest centre is below the height asked for.
+    #[test]
+    fn steps_in_one_job_give_the_single_steps_bit_for_bit() {
+        // Jobs of up to `k` steps between the changes, each run of them ended by a plain step;
+        // with `k` = 1 every step is a single one.
+        let run = |k: u64, threads: usize, ahead: bool| -> (String, usize) {
+            let mut w = walled_pile();
+            w.set_threads(threads);
+            w.always_ahead = ahead;
+            let mut long_jobs = 0;
+            let mut s = 0;
+            for end in [100, 150, 200, 250, 320, 400] {
+                change_at(&mut w, s);
+                while s + 1 < end {
+                    let made = w.run_deferring(k.min(end - 1 - s), Real::NEG_INFINITY);
+                    assert!(made >= 1 && made <= k.max(1) + 1);
+                    long_jobs += (made > 1) as usize;
+                    s += made;
+                }
+                w.step();
+                s += 1;
+            }
+            assert_eq!(w.steps, 400);
+            assert!(w.nl.builds > 3, "{} builds", w.nl.builds);
+            (
+                serde_json::to_string(&w.export()).expect("a state"),
+                long_jobs,
+            )
+        };
+        let (single, _) = run(1, 1, false);
+        for (threads, ahead) in [(2, false), (3, false), (3, true)] {
+            let (batched, jobs) = run(37, threads, ahead);
+            assert!(
+                jobs > 5,
+                "{jobs} jobs of several steps on {threads} threads"
+            );
+            assert!(
+                batched == single,
+                "steps in one job, {threads} threads, ahead {ahead}"
+            );
+        }
+        // The pile falling freely, its lowest centre going down by steps of 0.02 mm: single
+        // steps until it is below each, and jobs of up to `k` steps asked to stop there, stop
+        // at the same steps (at any step of a job, the first included).
+        let lowest = |w: &World| {
+            w.particles
+                .pos
+                .iter()
+                .fold(Real::INFINITY, |a, x| a.min(x.y))
+        };
+        let mut w = pile_world();
+        let stops: Vec<Real> = (1..=12).map(|i| lowest(&w) - 2e-5 * i as Real).collect();
+        let mut a = w.clone();
+        let mut below = Vec::new();
+        for &stop in &stops {
+            while lowest(&a) >= stop {
+                a.step_deferring_kick();
+            }
+            below.push(a.steps);
+        }
+        assert!(below[0] > 5 && below[11] < 400, "{below:?}");
+        w.set_threads(2);
+        let mut jobs = 0;
+        for (k, (&stop, &at)) in stops.iter().zip(&below).enumerate() {
+            while lowest(&w) >= stop {
+                w.run_deferring(2 + k as u64 % 3, stop);
+                jobs += 1;
+            }
+            assert_eq!(w.steps, at, "stopped after the step below {stop}");
+        }
+        assert!(jobs < w.steps, "{jobs} jobs for {} steps", w.steps);
+    }
+
     #[test]
     fn deferred_kicks_give_the_plain_run_bit_for_bit() {
-        // The pile on a floor and against a side wall (wall contacts, with a shared corner).
-        let walled = || {
-            let mut w = pile_world();
-            let (lo, hi) = w.particles.pos.iter().fold(
-                (
-                    Vector::repeat(Real::INFINITY),
-                    Vector::repeat(-Real::INFINITY),
-                ),
-                |(lo, hi), x| (lo.inf(x), hi.sup(x)),
-            );
-            let corner = lo - Vector::repeat(0.002);
-            let floor = Vector::new(hi.x + 0.01, corner.y);
-            let top = Vector::new(corner.x, hi.y + 0.01);
-            w.walls
-                .push(crate::walls::Wall::new("floor", corner, floor));
-            w.walls.push(crate::walls::Wall::new("side", corner, top));
-            w.record_wall_forces = true;
-            w
-        };
+        let walled = walled_pile;
         let run = |defer: bool, threads: usize| -> String {
             let mut w = walled();
             w.set_threads(threads);
