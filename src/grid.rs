@@ -147,18 +147,21 @@ impl NeighbourList {
         self.history_saved = true;
     }
 
-    /// The saved spring of the pair of particles `id_a` and `id_b`, seen from `id_a` (zero
-    /// when they were not listed).
-    fn old_spring_of(&self, id_a: u32, id_b: u32) -> Tangent {
-        let slot = |id: u32| {
-            self.old_slot_of_id
-                .get(id as usize)
-                .copied()
-                .filter(|&s| s != NONE && (s as usize) + 1 < self.old_start.len())
-        };
-        let (Some(a), Some(b)) = (slot(id_a), slot(id_b)) else {
+    /// The slot in the saved list of the particle with id `id` ([`NONE`] when it had none).
+    fn old_slot(&self, id: u32) -> u32 {
+        self.old_slot_of_id
+            .get(id as usize)
+            .copied()
+            .filter(|&s| s != NONE && (s as usize) + 1 < self.old_start.len())
+            .unwrap_or(NONE)
+    }
+
+    /// The saved spring of the pair of particles whose slots in the saved list are `a` and
+    /// `b` ([`NeighbourList::old_slot`]), seen from `a` (zero when they were not listed).
+    fn old_spring_of(&self, a: u32, b: u32) -> Tangent {
+        if a == NONE || b == NONE {
             return tangent_zero();
-        };
+        }
         // The old list holds the pair once, under its lower slot.
         let (lo, hi) = (a.min(b), a.max(b));
         let r = self.old_start[lo as usize] as usize..self.old_start[lo as usize + 1] as usize;
@@ -426,21 +429,35 @@ impl NeighbourList {
                 first[s0 as usize..end as usize].fill((lo + k) as u32);
             }
         });
-        // Contact history by id (the pair may have been stored either way round), in parallel.
+        // Contact history by id (the pair may have been stored either way round), in parallel:
+        // first each particle's slot in the saved list (through its id), then each pair's.
+        let mut old_of = std::mem::take(&mut self.scratch);
+        old_of.clear();
+        old_of.resize(n, NONE);
+        let out = SharedMut::new(&mut old_of);
+        let this = &*self;
+        team.for_each_chunk(n, |_, r| {
+            // SAFETY: chunk ranges are disjoint.
+            let out = unsafe { out.range(r.clone()) };
+            for (o, &id) in out.iter_mut().zip(&p.id[r]) {
+                *o = this.old_slot(id);
+            }
+        });
         let m = self.first.len();
         self.spring.resize(m, TANGENT_ZERO);
         let mut spring = std::mem::take(&mut self.spring);
         let out = SharedMut::new(&mut spring);
-        let this = &*self;
+        let (this, old) = (&*self, &old_of);
         team.for_each_chunk(m, |_, r| {
             // SAFETY: chunk ranges are disjoint.
             let out = unsafe { out.range(r.clone()) };
             for (o, k) in out.iter_mut().zip(r) {
-                let (a, b) = (p.id[this.first[k] as usize], p.id[this.second[k] as usize]);
+                let (a, b) = (old[this.first[k] as usize], old[this.second[k] as usize]);
                 *o = this.old_spring_of(a, b);
             }
         });
         self.spring = spring;
+        self.scratch = old_of;
         std::mem::swap(&mut self.first, &mut self.csr_first);
         std::mem::swap(&mut self.second, &mut self.csr_second);
         std::mem::swap(&mut self.spring, &mut self.csr_spring);
