@@ -65,6 +65,28 @@ fn spin_until(done: &dyn Fn() -> bool, abort: &AtomicBool) -> bool {
     true
 }
 
+/// Where a particle's wall mask was last computed, for [`World::update_wall_mask`].
+#[derive(Clone, Copy, Debug)]
+struct WallRef {
+    /// Its position then (m).
+    x: Vector,
+    /// A lower bound on its centre's distance from the static walls then (m).
+    dist: Real,
+    /// Its mask was not empty then (it may hold wall springs).
+    cand: bool,
+}
+
+impl WallRef {
+    /// Never computed (a bound no particle passes).
+    fn unknown() -> Self {
+        WallRef {
+            x: Vector::zeros(),
+            dist: Real::NEG_INFINITY,
+            cand: true,
+        }
+    }
+}
+
 /// Sets its flag when dropped while its thread unwinds from a panic.
 struct AbortOnPanic<'a>(&'a AtomicBool);
 
@@ -206,6 +228,11 @@ pub struct World {
     pub wall_mask: Vec<u64>,
     /// Slots whose wall mask is not empty (the only ones with wall forces).
     wall_candidates: Vec<u32>,
+    /// Per particle id, its distance from the static walls where its mask was last computed
+    /// ([`World::update_wall_mask`]).
+    wall_refs: Vec<WallRef>,
+    /// The walls (ends, moving) the distances are for.
+    walls_at_mask: Vec<(Vector, Vector, bool)>,
     /// Per listed pair, the dashpot coefficient the integrator applies (N s/m), from the
     /// pair's reduced mass; recomputed at rebuilds and when the law, dt or scheme change.
     pair_eta: Vec<Real>,
@@ -299,6 +326,8 @@ impl World {
             wall_forces: Vec::new(),
             needs_rebuild: true,
             wall_mask: Vec::new(),
+            wall_refs: Vec::new(),
+            walls_at_mask: Vec::new(),
             wall_candidates: Vec::new(),
             pair_eta: Vec::new(),
             pair_reach2: Vec::new(),
@@ -426,6 +455,15 @@ impl World {
 
     /// Recomputes [`World::wall_mask`] (at rebuilds). With more than 64 walls every particle
     /// checks every wall.
+    ///
+    /// Most particles are far from every wall, and stay so from one rebuild to the next: each
+    /// particle's distance from the static walls when its mask was last computed, and its
+    /// position then, are kept (by id, [`WallRef`]); its distance now is at least that minus
+    /// how far it moved since, however it got there (the triangle inequality), and where that
+    /// is at least its radius plus the reach it can touch no static wall until the next
+    /// rebuild: its mask is the moving walls' alone, as the test below would find (bit for bit:
+    /// the bound is lowered by a picometre, far more than its rounding). Walls moved, added or
+    /// set moving since make every particle's mask computed anew, and so does a state loaded.
     pub fn update_wall_mask(&mut self) {
         let p = &self.particles;
         let walls = &self.walls.list;
@@ -442,43 +480,91 @@ impl World {
             .enumerate()
             .filter(|(_, w)| w.vel != Vector::zeros())
             .fold(0, |m, (i, _)| m | 1 << i);
+        // The distances hold only for the walls they were computed for.
+        let same_walls = self.walls_at_mask.len() == walls.len()
+            && walls
+                .iter()
+                .zip(&self.walls_at_mask)
+                .all(|(w, &(a, b, mv))| w.a == a && w.b == b && (w.vel != Vector::zeros()) == mv);
+        if !same_walls {
+            self.wall_refs.clear();
+            self.walls_at_mask.clear();
+            self.walls_at_mask
+                .extend(walls.iter().map(|w| (w.a, w.b, w.vel != Vector::zeros())));
+        }
+        self.wall_refs
+            .resize(p.next_id as usize, WallRef::unknown());
+        let record = self.record_wall_forces && self.wall_forces.len() == p.len();
         self.wall_mask.resize(p.len(), 0);
         let out = SharedMut::new(&mut self.wall_mask);
+        let refs = SharedMut::new(&mut self.wall_refs);
+        let springs = SharedMut::new(&mut self.particles.wall_springs);
+        let forces = SharedMut::new(&mut self.wall_forces);
+        let p = &self.particles;
         self.team.for_each_chunk(p.len(), |_, r| {
-            // SAFETY: chunk ranges are disjoint.
+            // SAFETY: chunk ranges are disjoint, and so are the ids of their particles.
             let out = unsafe { out.range(r.clone()) };
             for (m, i) in out.iter_mut().zip(r) {
-                let (x, reach_i) = (p.pos[i], p.radius[i] + reach);
+                let (x, radius) = (p.pos[i], p.radius[i]);
+                let reach_i = radius + reach;
+                let rf = unsafe { &mut refs.range(p.id[i] as usize..p.id[i] as usize + 1)[0] };
+                let far_off = rf.dist - (x - rf.x).norm() - 1e-12 >= reach_i;
                 *m = moving;
-                for (k, w) in walls.iter().enumerate() {
-                    // Outside the segment's box grown by the reach, it is out of reach (the
-                    // common case: a cheap test before the exact one).
-                    let (lo, hi) = (w.a.inf(&w.b), w.a.sup(&w.b));
-                    let far =
-                        (0..x.len()).any(|d| x[d] < lo[d] - reach_i || x[d] > hi[d] + reach_i);
-                    if !far && w.closest(&x).dist < reach_i {
-                        *m |= 1 << k;
+                let mut check = rf.cand;
+                if !far_off {
+                    let mut dist_min = Real::INFINITY;
+                    for (k, w) in walls.iter().enumerate() {
+                        if moving & 1 << k != 0 {
+                            continue;
+                        }
+                        // Outside the segment's box grown by the reach, it is out of reach (the
+                        // common case: a cheap test before the exact one); its distance out of
+                        // the box bounds its distance from the wall.
+                        let (lo, hi) = (w.a.inf(&w.b), w.a.sup(&w.b));
+                        let out_of_box = (0..x.len())
+                            .map(|d| (lo[d] - x[d]).max(x[d] - hi[d]))
+                            .fold(Real::NEG_INFINITY, Real::max);
+                        let far =
+                            (0..x.len()).any(|d| x[d] < lo[d] - reach_i || x[d] > hi[d] + reach_i);
+                        if far {
+                            dist_min = dist_min.min(out_of_box);
+                            continue;
+                        }
+                        let dist = w.closest(&x).dist;
+                        dist_min = dist_min.min(dist);
+                        if dist < reach_i {
+                            *m |= 1 << k;
+                        }
+                    }
+                    (rf.x, rf.dist) = (x, dist_min);
+                    check = true;
+                }
+                rf.cand = *m != 0;
+                // A particle that can touch no wall until the next rebuild has no wall spring
+                // and no wall force (only one that may have had them is looked at); the step
+                // then skips it without touching either.
+                if *m == 0 {
+                    let s = unsafe { &mut springs.range(i..i + 1)[0] };
+                    if check && s[0].wall != u32::MAX {
+                        *s = [WallSpring::NONE; MAX_WALL_CONTACTS];
+                    }
+                    if record {
+                        let f = unsafe { &mut forces.range(i..i + 1)[0] };
+                        if f[0].wall != u32::MAX {
+                            *f = [WallForce::NONE; MAX_WALL_CONTACTS];
+                        }
                     }
                 }
             }
         });
-        // A particle that can touch no wall until the next rebuild has no wall spring and no
-        // wall force; the step then skips it without touching either.
-        let p = &mut self.particles;
-        let record = self.record_wall_forces && self.wall_forces.len() == p.len();
         self.wall_candidates.clear();
-        for (i, &m) in self.wall_mask.iter().enumerate() {
-            if m != 0 {
-                self.wall_candidates.push(i as u32);
-                continue;
-            }
-            if p.wall_springs[i][0].wall != u32::MAX {
-                p.wall_springs[i] = [WallSpring::NONE; MAX_WALL_CONTACTS];
-            }
-            if record && self.wall_forces[i][0].wall != u32::MAX {
-                self.wall_forces[i] = [WallForce::NONE; MAX_WALL_CONTACTS];
-            }
-        }
+        self.wall_candidates.extend(
+            self.wall_mask
+                .iter()
+                .enumerate()
+                .filter(|(_, &m)| m != 0)
+                .map(|(i, _)| i as u32),
+        );
     }
 
     /// Advances the world by one time step `dt`. Returns the number of particles removed by
@@ -1421,7 +1507,9 @@ impl World {
             self.wall_forces
                 .resize(n, [WallForce::NONE; MAX_WALL_CONTACTS]);
         }
-        // The masks of the saved state's last rebuild, from the positions at that build.
+        // The masks of the saved state's last rebuild, from the positions at that build (every
+        // one computed: the particles' wall springs are the state's).
+        self.wall_refs.clear();
         let pos = std::mem::replace(&mut self.particles.pos, self.particles.pos_at_build.clone());
         self.update_wall_mask();
         self.particles.pos = pos;
@@ -2280,6 +2368,50 @@ mod tests {
             assert_eq!(w.steps, at, "stopped after the step below {stop}");
         }
         assert!(jobs < w.steps, "{jobs} jobs for {} steps", w.steps);
+    }
+
+    /// The wall masks made from the kept distances ([`World::update_wall_mask`]) are those
+    /// computed anew at every rebuild, as the pile settles on its floor, after a wall moved
+    /// and after a particle was put elsewhere by hand; and most particles skip the walls.
+    #[test]
+    fn wall_masks_from_kept_distances_are_the_masks_computed_anew() {
+        let mut w = walled_pile();
+        w.set_threads(2);
+        let (mut builds, mut checked, mut skipped) = (0, 0, 0);
+        for s in 0..900 {
+            if s == 400 {
+                // The side wall 1 mm out.
+                let side = &mut w.walls.list[1];
+                (side.a.x, side.b.x) = (side.a.x - 0.001, side.b.x - 0.001);
+            }
+            if s == 600 {
+                // A particle from the middle of the pile to just above the floor's middle.
+                let f = &w.walls.list[0];
+                w.particles.pos[800] = (f.a + f.b) * 0.5 + Vector::new(0.0, 0.0035);
+                w.mark_changed();
+            }
+            w.step();
+            if w.nl.builds == builds {
+                continue;
+            }
+            builds = w.nl.builds;
+            let p = &w.particles;
+            skipped += (0..p.len())
+                .filter(|&i| w.wall_refs[p.id[i] as usize].x != p.pos_at_build[i])
+                .count();
+            let mut fresh = w.clone();
+            fresh.wall_refs.clear();
+            fresh.update_wall_mask();
+            assert!(fresh.wall_mask == w.wall_mask, "masks at step {s}");
+            assert!(fresh.wall_candidates == w.wall_candidates);
+            assert!(fresh.particles.wall_springs == w.particles.wall_springs);
+            checked += 1;
+        }
+        assert!(checked > 5, "{checked} rebuilds");
+        assert!(
+            skipped > checked * 1000,
+            "{skipped} masks skipped in {checked} rebuilds"
+        );
     }
 
     #[test]
