@@ -304,13 +304,6 @@ impl NeighbourList {
                 nfwd += 1;
             }
         }
-        let cell_coord = |x: &Vector| -> [usize; 3] {
-            let mut c = [0usize; 3];
-            for d in 0..dim {
-                c[d] = (((x[d] - lo[d]) / cell) as usize).min(dims[d] - 1);
-            }
-            c
-        };
         // Thread t of the team lists the first particles t n / T .. (t + 1) n / T into its own
         // buffer, and the buffers are joined in thread order: the same list on any number of
         // threads.
@@ -336,28 +329,55 @@ impl NeighbourList {
                 std::mem::take(&mut buf.start),
                 std::mem::take(&mut buf.second),
             );
-            for i in t * n / threads..(t + 1) * n / threads {
-                start.push(second.len() as u32);
-                let (xi, ri) = (pos[i], radius[i]);
-                let coord = cell_coord(&xi);
-                let (x0, x1) = (coord[0].saturating_sub(1), (coord[0] + 1).min(dims[0] - 1));
-                let row: usize = (1..dim).map(|d| coord[d] * strides[d]).sum();
-                let mut runs = [(0usize, 0usize); 5];
-                runs[0] = (i + 1, cell_start[row + x1 + 1] as usize);
-                let mut nr = 1;
-                for off in &fwd[..nfwd] {
-                    let mut r = 0usize;
-                    let mut ok = true;
-                    for d in 1..dim {
-                        let c = coord[d] as isize + off[d];
-                        ok &= c >= 0 && c < dims[d] as isize;
-                        r += (c.max(0) as usize) * strides[d];
-                    }
-                    if ok {
-                        runs[nr] = (cell_start[r + x0] as usize, cell_start[r + x1 + 1] as usize);
-                        nr += 1;
+            let (i0, i1) = (t * n / threads, (t + 1) * n / threads);
+            // In cell order slot i lies in the cell c with cell_start[c] <= i < cell_start[c +
+            // 1] (the cell its position gives): the cells are walked along with the slots, and
+            // a cell's runs made once for all its particles.
+            let mut c = cell_start[..ncell + 1]
+                .partition_point(|&s| s as usize <= i0)
+                .saturating_sub(1);
+            let mut coord = [0usize; 3];
+            for d in 0..dim {
+                coord[d] = c / strides[d] % dims[d];
+            }
+            let mut runs = [(0usize, 0usize); 5];
+            let (mut nr, mut runs_of) = (0, usize::MAX);
+            for i in i0..i1 {
+                while cell_start[c + 1] as usize <= i {
+                    c += 1;
+                    // The next cell's coordinates (x fastest).
+                    for d in 0..dim {
+                        coord[d] += 1;
+                        if coord[d] < dims[d] {
+                            break;
+                        }
+                        coord[d] = 0;
                     }
                 }
+                if runs_of != c {
+                    runs_of = c;
+                    let (x0, x1) = (coord[0].saturating_sub(1), (coord[0] + 1).min(dims[0] - 1));
+                    let row: usize = (1..dim).map(|d| coord[d] * strides[d]).sum();
+                    runs[0].1 = cell_start[row + x1 + 1] as usize;
+                    nr = 1;
+                    for off in &fwd[..nfwd] {
+                        let mut r = 0usize;
+                        let mut ok = true;
+                        for d in 1..dim {
+                            let c = coord[d] as isize + off[d];
+                            ok &= c >= 0 && c < dims[d] as isize;
+                            r += (c.max(0) as usize) * strides[d];
+                        }
+                        if ok {
+                            runs[nr] =
+                                (cell_start[r + x0] as usize, cell_start[r + x1 + 1] as usize);
+                            nr += 1;
+                        }
+                    }
+                }
+                runs[0].0 = i + 1;
+                start.push(second.len() as u32);
+                let (xi, ri) = (pos[i], radius[i]);
                 let total: usize = runs[..nr].iter().map(|&(a, b)| b.saturating_sub(a)).sum();
                 // Branch-free: every candidate is written, and kept by advancing the length only
                 // when it is within the cut-off (an unpredictable test).
