@@ -68,6 +68,11 @@ pub struct NeighbourList {
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
     scratch: Vec<u32>,
+    /// Per span of the team: its particles' bounding box (m), largest radius (m), and whether
+    /// they stay in their slots in cell order.
+    span_box: Vec<(Vector, Vector, Real, bool)>,
+    /// Per span and cell, its particles in the cell, then its first place there.
+    counts: Vec<u32>,
     // --- the list in CSR order (by first, then second): its identity ---
     csr_first: Vec<u32>,
     csr_second: Vec<u32>,
@@ -205,14 +210,27 @@ impl NeighbourList {
             self.finish_build(p);
             return;
         }
-        // Grid over the particles' bounding box.
-        let rmax = p.max_radius();
-        let mut cell = 2.0 * rmax + self.skin;
-        let (mut lo, mut hi) = (p.pos[0], p.pos[0]);
-        for x in &p.pos {
-            lo = lo.inf(x);
-            hi = hi.sup(x);
+        // Grid over the particles' bounding box (per span of the team, then joined: min and
+        // max in any order give the same).
+        let threads = team.size();
+        self.span_box
+            .resize(threads, (p.pos[0], p.pos[0], 0.0, true));
+        let boxes = SharedMut::new(&mut self.span_box);
+        team.for_each_span(n, |t, r| {
+            let (mut lo, mut hi) = (p.pos[0], p.pos[0]);
+            for x in &p.pos[r.clone()] {
+                lo = lo.inf(x);
+                hi = hi.sup(x);
+            }
+            let rmax = p.radius[r].iter().cloned().fold(0.0, Real::max);
+            // SAFETY: entry t belongs to span t alone.
+            unsafe { boxes.range(t..t + 1)[0] = (lo, hi, rmax, true) };
+        });
+        let (mut lo, mut hi, mut rmax) = (p.pos[0], p.pos[0], 0.0);
+        for &(l, h, r, _) in &self.span_box {
+            (lo, hi, rmax) = (lo.inf(&l), hi.sup(&h), Real::max(rmax, r));
         }
+        let mut cell = 2.0 * rmax + self.skin;
         let ext = hi - lo;
         let dim = ext.len();
         let mut dims = [1usize; 3];
@@ -237,42 +255,65 @@ impl NeighbourList {
             }
             idx
         };
-        // Counting sort of particles into cells.
-        self.cell_start.clear();
-        self.cell_start.resize(ncell + 1, 0);
+        // Counting sort of particles into cells, stable (by slot within a cell), on the team:
+        // each span counts its particles per cell, the counts become each span's first place
+        // in each cell (the lower spans' first), and each span places its particles.
         self.cell_of.clear();
         self.cell_of.resize(n, 0);
-        let out = SharedMut::new(&mut self.cell_of);
-        team.for_each_chunk(n, |_, r| {
-            // SAFETY: chunk ranges are disjoint.
-            let out = unsafe { out.range(r.clone()) };
+        self.counts.clear();
+        self.counts.resize(threads * ncell, 0);
+        let (out, counts) = (
+            SharedMut::new(&mut self.cell_of),
+            SharedMut::new(&mut self.counts),
+        );
+        team.for_each_span(n, |t, r| {
+            // SAFETY: spans are disjoint; row t of the counts belongs to span t alone.
+            let (out, count) = unsafe {
+                (
+                    out.range(r.clone()),
+                    counts.range(t * ncell..(t + 1) * ncell),
+                )
+            };
             for (c, x) in out.iter_mut().zip(&p.pos[r]) {
                 *c = cell_index(x) as u32;
+                count[*c as usize] += 1;
             }
         });
-        for &c in &self.cell_of {
-            self.cell_start[c as usize + 1] += 1;
-        }
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        let mut at = 0u32;
         for c in 0..ncell {
-            self.cell_start[c + 1] += self.cell_start[c];
+            self.cell_start[c] = at;
+            for t in 0..threads {
+                let k = &mut self.counts[t * ncell + c];
+                (*k, at) = (at, at + *k);
+            }
         }
+        self.cell_start[ncell] = at;
         self.cell_items.clear();
         self.cell_items.resize(n, 0);
-        self.scratch.clear();
-        self.scratch.extend_from_slice(&self.cell_start[..ncell]);
-        for i in 0..n {
-            let c = self.cell_of[i] as usize;
-            self.cell_items[self.scratch[c] as usize] = i as u32;
-            self.scratch[c] += 1;
-        }
+        let (items, places, cell_of) = (
+            SharedMut::new(&mut self.cell_items),
+            SharedMut::new(&mut self.counts),
+            &self.cell_of,
+        );
+        let boxes = SharedMut::new(&mut self.span_box);
+        team.for_each_span(n, |t, r| {
+            // SAFETY: row t of the places belongs to span t alone, and the places of different
+            // spans (and particles) are different slots; entry t of the boxes belongs to span t.
+            let place = unsafe { places.range(t * ncell..(t + 1) * ncell) };
+            let mut sorted = true;
+            for i in r {
+                let k = &mut place[cell_of[i] as usize];
+                unsafe { items.range(*k as usize..*k as usize + 1)[0] = i as u32 };
+                sorted &= *k as usize == i;
+                *k += 1;
+            }
+            unsafe { boxes.range(t..t + 1)[0].3 = sorted };
+        });
         // Cell order: slot k takes the particle listed k-th by the counting sort (skipped when
         // the particles are in cell order already, as they mostly are after the first build).
-        if self
-            .cell_items
-            .iter()
-            .enumerate()
-            .any(|(k, &i)| k != i as usize)
-        {
+        if self.span_box.iter().any(|b| !b.3) {
             // (Only `cell_start` is read below: in cell order it bounds each cell's slots.)
             p.permute_on(&self.cell_items, &mut self.spare, team);
         }
@@ -307,7 +348,6 @@ impl NeighbourList {
         // Thread t of the team lists the first particles t n / T .. (t + 1) n / T into its own
         // buffer, and the buffers are joined in thread order: the same list on any number of
         // threads.
-        let threads = team.size();
         self.bufs.resize_with(threads, PairBuf::default);
         let bufs = SharedMut::new(&mut self.bufs);
         let cell_start = &self.cell_start;
