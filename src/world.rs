@@ -105,6 +105,9 @@ impl Drop for AbortOnPanic<'_> {
 struct Progress {
     /// The last step of the job (counted from 1) whose kick-drift this thread has made.
     drifted: AtomicU64,
+    /// The last step of the job whose pair parts that read particles of higher threads this
+    /// thread has made (their next kick-drift waits for it).
+    shared: AtomicU64,
     /// The last step of the job whose pair parts and wall contacts this thread has made.
     paired: AtomicU64,
     /// Per step parity: whether a particle of this thread's slots moved more than half the
@@ -966,7 +969,8 @@ impl World {
     /// and slots as in [`World::kick_drift_and_pairs`]):
     /// - makes the kick-drift of its slots from the last block to the first; the blocks that
     ///   the bands of lower threads' parts cover (their sums, and particles those parts read)
-    ///   wait until those threads have made the last step's pair loop;
+    ///   wait until those threads have made the last step's parts that reach them (each
+    ///   thread makes those first of its parts once every kick-drift of the step is done);
     /// - makes pair parts ahead while the others' kick-drifts are not all done (as
     ///   [`World::kick_drift_and_pairs`]), then, with every kick-drift of the step done: when a
     ///   particle moved too far, undoes them and the job ends (the caller rebuilds and makes
@@ -1006,6 +1010,7 @@ impl World {
         }
         for p in &self.meeting.0 {
             p.drifted.store(0, Ordering::Relaxed);
+            p.shared.store(0, Ordering::Relaxed);
             p.paired.store(0, Ordering::Relaxed);
         }
         let due = self.pending_kick;
@@ -1065,7 +1070,7 @@ impl World {
                 if !wait(&|| {
                     meet[..t]
                         .iter()
-                        .all(|u| u.paired.load(Ordering::Acquire) >= j - 1)
+                        .all(|u| u.shared.load(Ordering::Acquire) >= j - 1)
                 }) {
                     return;
                 }
@@ -1105,10 +1110,18 @@ impl World {
                     busy += start.elapsed().saturating_sub(waited);
                     break;
                 }
-                for q in ahead..parts.end {
+                // First the parts whose bands reach the higher threads' slots (the next
+                // kick-drift there waits for them), then the others.
+                let reaches = |q: &usize| starts[*q].end > mine.end;
+                for q in (ahead..parts.end).filter(reaches) {
                     // SAFETY: every kick-drift of the step is done; parts write disjoint
                     // ranges, and the particles they read are not updated before they are
-                    // done (the higher threads wait for `paired`).
+                    // done (the higher threads wait for `shared`).
+                    unsafe { pv.part(q) }
+                }
+                me.shared.store(j, Ordering::Release);
+                for q in (ahead..parts.end).filter(|q| !reaches(q)) {
+                    // SAFETY: as above; these read only this thread's particles.
                     unsafe { pv.part(q) }
                 }
                 // SAFETY: the threads' slots are disjoint.
