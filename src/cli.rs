@@ -311,9 +311,17 @@ fn run(scn: Scenario, args: RunArgs, out: &Path) -> i32 {
         }
         eprintln!("siloflow: stopping after this step; the recording is being closed");
     });
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = args.threads.unwrap_or(cores);
+    if threads > cores {
+        // The step's threads wait on each other every step: with more of them than cores the
+        // one waited for is often not running (measured: 3 threads on 2 cores ran the
+        // reference scene 8 times slower than 2).
+        eprintln!(
+            "warning: --threads {threads} is more than the {cores} cores this machine gives: \
+             the threads will wait for each other's turns; --threads {cores} runs faster"
+        );
+    }
     let (tx, rx) = crossbeam_channel::bounded::<Message>(16);
     let recorder = match start_recorder(&args, out, rx) {
         Ok(r) => r,
