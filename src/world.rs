@@ -2438,26 +2438,7 @@ mod tests {
             w.always_ahead = threads == 3;
             let mut contacts = 0;
             for s in 0..400 {
-                match s {
-                    100 => w.dt *= 0.8,
-                    150 => w.gravity = Vector::new(1.0, -9.0),
-                    200 => w.remove_particle(17),
-                    250 => {
-                        w.particles.push(
-                            &crate::particles::ParticleInit {
-                                radius: 0.003,
-                                pos: Vector::new(0.1, 0.4),
-                                vel: Vector::new(0.5, -1.0),
-                                omega: 3.0,
-                                class: 0,
-                            },
-                            1033.0,
-                            crate::particles::MassModel::Sphere,
-                        );
-                        w.mark_changed();
-                    }
-                    _ => {}
-                }
+                change_at(&mut w, s);
                 if defer && s % 7 != 3 {
                     w.step_deferring_kick();
                 } else {
