@@ -806,6 +806,31 @@ impl World {
         self.balance.step_done();
     }
 
+    /// Whether the kick-drift and the pair loop can run in one job on the team (at least two
+    /// threads, and the sums and wall contacts the kick-drift reads are those the last
+    /// evaluation left: preparing the pair loop first changes none of them, no particle was
+    /// added or removed since); if so, prepares the pair loop, the particle loop, the balance
+    /// and the springs kept for parts made ahead.
+    fn prepare_joint_job(&mut self) -> bool {
+        let n = self.particles.len();
+        let prepared = self.acc.len() == PAIR_PARTS * n
+            && self.wall_mask.len() == n
+            && self.wall_f.len() == n
+            && self.part_slots.len() == PAIR_PARTS
+            && self.part_slots.iter().all(|r| r.end <= n);
+        if self.team.size() < 2 || !prepared {
+            return false;
+        }
+        self.prepare_pair_outputs();
+        self.prepare_particle_loop();
+        self.size_balance();
+        let m = self.nl.len();
+        if self.ahead_springs.len() != m {
+            self.ahead_springs.resize(m, tangent_zero());
+        }
+        true
+    }
+
     /// [`World::kick_drift`] and [`World::pair_forces`] of a step that leaves its last pass
     /// due, in one job on the team instead of two, with the same results bit for bit.
     ///
@@ -827,22 +852,10 @@ impl World {
     /// serial team): nothing is done. `Some(true)`: the step's forces are made. `Some(false)`:
     /// the kick-drift is made and a rebuild is due.
     fn kick_drift_and_pairs(&mut self) -> Option<bool> {
-        let threads = self.team.size();
-        let n = self.particles.len();
-        // The kick-drift reads the sums and wall contacts as the last evaluation left them:
-        // only where preparing the pair loop first changes none of them (no particle added
-        // or removed since).
-        let prepared = self.acc.len() == PAIR_PARTS * n
-            && self.wall_mask.len() == n
-            && self.wall_f.len() == n
-            && self.part_slots.len() == PAIR_PARTS
-            && self.part_slots.iter().all(|r| r.end <= n);
-        if threads < 2 || !prepared {
+        if !self.prepare_joint_job() {
             return None;
         }
-        self.prepare_pair_outputs();
-        self.prepare_particle_loop();
-        self.size_balance();
+        let (threads, n) = (self.team.size(), self.particles.len());
         let due = self.pending_kick;
         let consumes = due.is_some();
         let d = self.drift_view();
@@ -850,10 +863,6 @@ impl World {
         // The kick-drift's pass due zeroes the sums it adds up, before the pair loop runs.
         pv.zeroed |= consumes && !self.always_zero();
         let wv = self.wall_view();
-        let m = self.nl.len();
-        if self.ahead_springs.len() != m {
-            self.ahead_springs.resize(m, tangent_zero());
-        }
         let always_ahead = self.always_ahead();
         let kept = SharedMut::new(&mut self.ahead_springs);
         let flags = SharedMut::new(&mut self.span_flags);
@@ -876,22 +885,12 @@ impl World {
                 }
             }
             let parts = b.parts(t);
-            let mut ahead = parts.start;
-            while ahead < parts.end
-                && (always_ahead || drifted.load(Ordering::Acquire) < threads)
-                && starts[ahead].start >= mine.start
-                && starts[ahead].end <= mine.end
-            {
-                // SAFETY: the part reads only particles of this thread's slots, which its
-                // kick-drift has made, and writes only its own springs and sums (its band, in
-                // this thread's slots, whose sums the kick-drift has consumed).
-                unsafe {
-                    let r = pv.pairs(ahead);
-                    kept.range(r.clone()).copy_from_slice(pv.spring.get(r));
-                    pv.part(ahead);
-                }
-                ahead += 1;
-            }
+            // SAFETY: this thread's kick-drift is done; the springs kept are its parts'.
+            let ahead = unsafe {
+                pv.parts_ahead(parts.clone(), &mine, kept, &|| {
+                    always_ahead || drifted.load(Ordering::Acquire) < threads
+                })
+            };
             // (The wait is not this thread's work: the balance compares work.)
             let waited = std::time::Instant::now();
             // (A panicking thread counts itself: this cannot wait forever.)
@@ -988,19 +987,10 @@ impl World {
     /// Returns `None` where nothing was done (see [`World::kick_drift_and_pairs`]), else the
     /// steps completed and whether the next one's kick-drift is made with a rebuild due.
     fn steps_in_one_job(&mut self, k: u64, stop_below: Real) -> Option<(u64, bool)> {
-        let threads = self.team.size();
-        let n = self.particles.len();
-        let prepared = self.acc.len() == PAIR_PARTS * n
-            && self.wall_mask.len() == n
-            && self.wall_f.len() == n
-            && self.part_slots.len() == PAIR_PARTS
-            && self.part_slots.iter().all(|r| r.end <= n);
-        if threads < 2 || !prepared {
+        if !self.prepare_joint_job() {
             return None;
         }
-        self.prepare_pair_outputs();
-        self.prepare_particle_loop();
-        self.size_balance();
+        let (threads, n) = (self.team.size(), self.particles.len());
         let k = k.min(self.balance.steps_to_look() as u64);
         if k < 2 {
             return None;
@@ -1032,10 +1022,6 @@ impl World {
             ..first_pairs
         };
         let wv = self.wall_view();
-        let m = self.nl.len();
-        if self.ahead_springs.len() != m {
-            self.ahead_springs.resize(m, tangent_zero());
-        }
         let always_ahead = self.always_ahead();
         let kept = SharedMut::new(&mut self.ahead_springs);
         let clocks = SharedMut::new(&mut self.balance.clocks);
@@ -1081,20 +1067,13 @@ impl World {
                 me.low[parity].store(top_low.min(low_low).to_bits(), Ordering::Relaxed);
                 me.drifted.store(j, Ordering::Release);
                 let all_drifted = || meet.iter().all(|u| u.drifted.load(Ordering::Acquire) >= j);
-                let mut ahead = parts.start;
-                while ahead < parts.end
-                    && (always_ahead || !all_drifted())
-                    && starts[ahead].start >= mine.start
-                    && starts[ahead].end <= mine.end
-                {
-                    // SAFETY: as in `kick_drift_and_pairs`.
-                    unsafe {
-                        let r = pv.pairs(ahead);
-                        kept.range(r.clone()).copy_from_slice(pv.spring.get(r));
-                        pv.part(ahead);
-                    }
-                    ahead += 1;
-                }
+                // SAFETY: this thread's kick-drift of the step is done; the springs kept are
+                // its parts'.
+                let ahead = unsafe {
+                    pv.parts_ahead(parts.clone(), &mine, kept, &|| {
+                        always_ahead || !all_drifted()
+                    })
+                };
                 let w1 = std::time::Instant::now();
                 if !wait(&all_drifted) {
                     return;
@@ -1830,6 +1809,36 @@ struct PairView {
 }
 
 impl PairView {
+    /// Makes this thread's `parts` from the first on, while `go_on()` and while the part's band
+    /// lies in the thread's slots `mine`, each with its springs kept in `kept` first (to be put
+    /// back by [`PairView::undo`]). Returns the first part not made.
+    ///
+    /// # Safety
+    /// The kick-drift of `mine` must be done (each such part reads only particles of `mine` and
+    /// writes only its own springs and sums, its band lying in `mine`, whose sums that
+    /// kick-drift consumed); no other thread may touch these parts' outputs or `kept`'s.
+    unsafe fn parts_ahead(
+        &self,
+        parts: Range<usize>,
+        mine: &Range<usize>,
+        kept: SharedMut<Tangent>,
+        go_on: &dyn Fn() -> bool,
+    ) -> usize {
+        let starts = self.part_slots.all();
+        let mut ahead = parts.start;
+        while ahead < parts.end
+            && go_on()
+            && starts[ahead].start >= mine.start
+            && starts[ahead].end <= mine.end
+        {
+            let r = self.pairs(ahead);
+            kept.range(r.clone()).copy_from_slice(self.spring.get(r));
+            self.part(ahead);
+            ahead += 1;
+        }
+        ahead
+    }
+
     /// The pairs of part `q` (indices into the list).
     fn pairs(&self, q: usize) -> Range<usize> {
         let m = self.first.len();
