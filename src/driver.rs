@@ -302,20 +302,18 @@ impl Scene {
     /// the processes called before the first and after the last. Returns the steps made (at
     /// least one where `k` > 0).
     pub fn steps_deferring_kick(&mut self, k: u64) -> u64 {
-        let mut below = Real::NEG_INFINITY;
-        for p in &self.procs {
-            match p.quiet_below(&self.world) {
-                Some(y) => below = below.max(y),
-                None => below = Real::NAN,
-            }
-        }
+        // Quiet only if every process is (a `None` anywhere wins: not a NaN, which `max`
+        // would drop for the next process's height).
+        let below = self.procs.iter().try_fold(Real::NEG_INFINITY, |b, p| {
+            p.quiet_below(&self.world).map(|y| b.max(y))
+        });
         if k == 0 {
             return 0;
         }
-        if k == 1 || below.is_nan() || self.pressure.is_some() {
+        let Some(below) = below.filter(|_| k > 1 && self.pressure.is_none()) else {
             self.step_deferring_kick();
             return 1;
-        }
+        };
         for p in self.procs.iter_mut() {
             p.before_step(&mut self.world, &mut self.log);
         }
@@ -515,8 +513,12 @@ pub fn fill_cache_key(scn: &Scenario) -> String {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
-    // The state format is in the key: a new format (or engine) settles afresh.
-    for b in STATE_FORMAT.bytes() {
+    // The state format is in the key: a new format (or engine) settles afresh. So is the
+    // settling's own revision, "settle-2": the fills that engines a61b396 to c188b9c cached
+    // for scenes without pressure switched to the production damping, opened the gate and
+    // coloured the strata up to one job (at most 64 steps) after t = 0, a process that was not
+    // quiet being masked by a later quiet one; those caches are not reused.
+    for b in STATE_FORMAT.bytes().chain("|settle-2".bytes()) {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
     }

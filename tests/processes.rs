@@ -261,3 +261,71 @@ fn resumed_run_continues_bitwise() {
         assert_eq!(x.mean_normal_pressure_pa, y.mean_normal_pressure_pa);
     }
 }
+
+/// Counts the steps it is called around; never quiet (it must see every step).
+struct EveryStep(std::sync::Arc<std::sync::atomic::AtomicUsize>);
+
+impl driver::Process for EveryStep {
+    fn before_step(&mut self, _w: &mut siloflow::world::World, _log: &mut driver::RunLog) {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+#[test]
+fn a_process_that_is_not_quiet_sees_every_step_whatever_the_others_say() {
+    // Runs of steps in one job (two threads, the team never serial) where every process is
+    // quiet; a process that is not, listed before quiet ones (the outflow's is, at any time),
+    // must still be called around every step, and the settling and the gate must switch at
+    // the first step at t = 0 as in single steps. Without the counting process the jobs do run
+    // (after t = 0), with the results of single steps.
+    let fill = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.002\n";
+    let run = |jobs: bool, counter: bool| {
+        let (_, mut sc) = scene(fill);
+        sc.world.parallel_min_particles = 0;
+        sc.world.set_threads(2);
+        let count = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        if counter {
+            sc.procs.insert(0, Box::new(EveryStep(count.clone())));
+        }
+        let (mut steps, mut longest) = (0, 0);
+        while steps < 1000 {
+            let made = if jobs {
+                sc.steps_deferring_kick(50.min(1000 - steps) as u64) as usize
+            } else {
+                sc.step_deferring_kick();
+                1
+            };
+            (steps, longest) = (steps + made, longest.max(made));
+        }
+        sc.world.complete_kick();
+        let counted = count.load(std::sync::atomic::Ordering::Relaxed);
+        let state = serde_json::to_string(&sc.save_state("t")).unwrap();
+        (steps, counted, longest, state, sc.log.events.clone())
+    };
+    let (steps, counted, _, state, events) = run(true, true);
+    assert_eq!(counted, steps, "{counted} calls in {steps} steps");
+    let (_, _, _, single, single_events) = run(false, true);
+    assert!(state == single, "steps in jobs differ from single steps");
+    assert_eq!(events, single_events);
+    // The settling ends and the gate opens within a step of t = 0.
+    let dt = 5.2711e-6;
+    let settled = events
+        .iter()
+        .find(|(_, e)| e.contains("settled"))
+        .expect("settled");
+    let opened = events
+        .iter()
+        .find(|(_, e)| e.contains("gate"))
+        .expect("gate opened");
+    assert!(settled.0.abs() <= dt && opened.0.abs() <= dt, "{events:?}");
+    let (steps, _, longest, state, events) = run(true, false);
+    let (_, _, _, single, single_events) = run(false, false);
+    assert!(
+        longest > 10,
+        "the longest job made {longest} of {steps} steps"
+    );
+    assert!(
+        state == single && events == single_events,
+        "jobs differ from single steps"
+    );
+}
