@@ -248,6 +248,7 @@ pub fn setup(scn: &Scenario) -> Scene {
     w.record_pair_forces = scn.force_network;
     let pressure = scn.pressure.as_ref().map(|pc| {
         w.record_wall_forces = true;
+        w.log_wall_forces = true;
         let walls: Vec<usize> = (0..w.walls.len())
             .filter(|&i| w.walls.list[i].name != "gate")
             .collect();
@@ -297,10 +298,11 @@ impl Scene {
     }
 
     /// Up to `k` steps of [`Scene::step_deferring_kick`], the same run bit for bit: where every
-    /// process is quiet ([`Process::quiet_below`]) and no pressure is measured, the world makes
-    /// them in one go ([`World::run_deferring`], which stops where a process would act), with
-    /// the processes called before the first and after the last. Returns the steps made (at
-    /// least one where `k` > 0).
+    /// process is quiet ([`Process::quiet_below`]), the world makes them in one go
+    /// ([`World::run_deferring`], which stops where a process would act), with the processes
+    /// called before the first and after the last, and the wall pressure binned after, step by
+    /// step, from the wall forces the world logged ([`World::log_wall_forces`]). Returns the
+    /// steps made (at least one where `k` > 0).
     pub fn steps_deferring_kick(&mut self, k: u64) -> u64 {
         // Quiet only if every process is (a `None` anywhere wins: not a NaN, which `max`
         // would drop for the next process's height).
@@ -310,16 +312,25 @@ impl Scene {
         if k == 0 {
             return 0;
         }
-        let Some(below) = below.filter(|_| k > 1 && self.pressure.is_none()) else {
+        let Some(below) = below.filter(|_| k > 1) else {
             self.step_deferring_kick();
             return 1;
         };
         for p in self.procs.iter_mut() {
             p.before_step(&mut self.world, &mut self.log);
         }
+        let t0 = self.world.time;
         let made = self.world.run_deferring(k, below);
         for p in self.procs.iter_mut() {
             p.after_step(&mut self.world, &mut self.log);
+        }
+        if let Some(pr) = self.pressure.as_mut() {
+            // The steps made in one job, then one the world made alone (a single step, or
+            // the rebuild's after a job), whose wall forces are the world's own.
+            let logged = pr.accumulate_logged(&self.world, t0);
+            if (made as usize) > logged {
+                pr.accumulate(&self.world);
+            }
         }
         made
     }

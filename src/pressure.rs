@@ -6,10 +6,11 @@
 //! wall; the shear part is along it, from its end `a` to `b` (upwards for the silo's walls).
 //!
 //! [`WallPressure::accumulate`] runs after every step when pressure is recorded (and only
-//! then); frame averages go to the recording, window averages to the summary.
+//! then), or [`WallPressure::accumulate_logged`] after steps made in one job, on each of their
+//! steps; frame averages go to the recording, window averages to the summary.
 
 use crate::math::{Real, Vector};
-use crate::world::World;
+use crate::world::{WallForce, World};
 use serde::Serialize;
 
 // WallPressure is saved with a run's state so a resumed run keeps its averages.
@@ -99,21 +100,40 @@ impl WallPressure {
 
     /// Bins the wall forces of the step just taken (needs `world.record_wall_forces`).
     pub fn accumulate(&mut self, world: &World) {
-        let in_window = world.time >= self.window.0 && world.time <= self.window.1;
-        for rec in world.wall_force_records() {
-            for r in rec.iter().take_while(|r| r.wall != u32::MAX) {
-                let k = self.slot[r.wall as usize];
-                if k == usize::MAX {
-                    continue;
-                }
-                let wall = &world.walls.list[r.wall as usize];
-                let q = k * self.segments + self.segment_of(r.s, wall.len);
-                self.frame_n[q] += r.normal;
-                self.frame_s[q] += r.shear;
-                if in_window {
-                    self.win_n[q] += r.normal;
-                    self.win_s[q] += r.shear;
-                }
+        let records = world.wall_force_records();
+        let forces = records.flat_map(|rec| rec.iter().take_while(|r| r.wall != u32::MAX));
+        self.bin(world, world.time, forces);
+    }
+
+    /// Bins the wall forces of the steps the last [`World::run_deferring`] logged
+    /// ([`World::log_wall_forces`]), step by step as [`WallPressure::accumulate`] after each
+    /// of them: the same additions in the same order. `t0` (s) is the time before them.
+    /// Returns the steps binned.
+    pub fn accumulate_logged(&mut self, world: &World, t0: Real) -> usize {
+        let mut t = t0;
+        for s in 0..world.logged_steps() {
+            // The world's own sum of its steps' times.
+            t += world.dt;
+            self.bin(world, t, world.logged_step(s));
+        }
+        world.logged_steps()
+    }
+
+    /// Bins the wall forces of one step ending at time `t` (s), in the order given.
+    fn bin<'a>(&mut self, world: &World, t: Real, forces: impl Iterator<Item = &'a WallForce>) {
+        let in_window = t >= self.window.0 && t <= self.window.1;
+        for r in forces {
+            let k = self.slot[r.wall as usize];
+            if k == usize::MAX {
+                continue;
+            }
+            let wall = &world.walls.list[r.wall as usize];
+            let q = k * self.segments + self.segment_of(r.s, wall.len);
+            self.frame_n[q] += r.normal;
+            self.frame_s[q] += r.shear;
+            if in_window {
+                self.win_n[q] += r.normal;
+                self.win_s[q] += r.shear;
             }
         }
         self.frame_steps += 1;

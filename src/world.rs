@@ -121,6 +121,16 @@ struct Progress {
 #[derive(Debug, Default)]
 struct Meeting(Vec<Progress>);
 
+/// One thread's wall forces in the steps of a job of several steps ([`World::run_deferring`]
+/// with [`World::log_wall_forces`]): the records of its slots' wall contacts, step after step,
+/// and where each step's end.
+#[derive(Clone, Debug, Default)]
+struct WallLog {
+    forces: Vec<WallForce>,
+    /// Per step made, the end of its records in `forces`.
+    ends: Vec<usize>,
+}
+
 impl Clone for Meeting {
     fn clone(&self) -> Self {
         Meeting((0..self.0.len()).map(|_| Progress::default()).collect())
@@ -223,6 +233,12 @@ pub struct World {
     pub record_pair_forces: bool,
     /// Per particle slot, the wall forces of the last step (when recorded).
     pub wall_forces: Vec<[WallForce; MAX_WALL_CONTACTS]>,
+    /// With [`World::record_wall_forces`], keep every step's wall forces in a job of several
+    /// steps ([`World::run_deferring`]) for [`World::logged_step`], so that the wall pressure
+    /// is binned step by step as after single steps.
+    pub log_wall_forces: bool,
+    /// Per thread, its wall forces of the last job of several steps.
+    wall_logs: Vec<WallLog>,
     /// A rebuild is due before the next force evaluation.
     pub needs_rebuild: bool,
     /// Per particle slot, the walls it may touch before the next rebuild (bit w = wall w):
@@ -327,6 +343,8 @@ impl World {
             record_wall_forces: false,
             record_pair_forces: false,
             wall_forces: Vec::new(),
+            log_wall_forces: false,
+            wall_logs: Vec::new(),
             needs_rebuild: true,
             wall_mask: Vec::new(),
             wall_refs: Vec::new(),
@@ -940,6 +958,10 @@ impl World {
     /// With a team that can run threads waiting on each other, the steps run in one job
     /// ([`World::steps_in_one_job`]); elsewhere one step is made.
     pub fn run_deferring(&mut self, k: u64, stop_below: Real) -> u64 {
+        for l in &mut self.wall_logs {
+            l.forces.clear();
+            l.ends.clear();
+        }
         if k == 0 {
             return 0;
         }
@@ -1022,6 +1044,11 @@ impl World {
             ..first_pairs
         };
         let wv = self.wall_view();
+        let log = self.log_wall_forces && self.record_wall_forces;
+        if log && self.wall_logs.len() != threads {
+            self.wall_logs.resize(threads, WallLog::default());
+        }
+        let logs = SharedMut::new(&mut self.wall_logs);
         let always_ahead = self.always_ahead();
         let kept = SharedMut::new(&mut self.ahead_springs);
         let clocks = SharedMut::new(&mut self.balance.clocks);
@@ -1105,6 +1132,11 @@ impl World {
                 }
                 // SAFETY: the threads' slots are disjoint.
                 unsafe { wv.run(mine.clone()) }
+                if log {
+                    // SAFETY: log t is this thread's; the records of its slots were just
+                    // written by this thread.
+                    unsafe { wv.log(mine.clone(), &mut logs.range(t..t + 1)[0]) }
+                }
                 me.paired.store(j, Ordering::Release);
                 busy += start.elapsed().saturating_sub(waited);
                 let low = meet
@@ -1343,6 +1375,22 @@ impl World {
             .filter(move |_| ok)
             .map(|&i| &self.wall_forces[i as usize])
             .chain(self.wall_forces[..all].iter())
+    }
+
+    /// The steps of the last [`World::run_deferring`] whose wall forces were logged
+    /// ([`World::log_wall_forces`]): its steps made in one job (not one made by the caller
+    /// after it, nor single steps).
+    pub fn logged_steps(&self) -> usize {
+        self.wall_logs.first().map_or(0, |l| l.ends.len())
+    }
+
+    /// The wall forces of logged step `s` ([`World::logged_steps`]), in slot order: the
+    /// records [`World::wall_force_records`] gave after that step, without the empty ones.
+    pub fn logged_step(&self, s: usize) -> impl Iterator<Item = &WallForce> {
+        self.wall_logs.iter().flat_map(move |l| {
+            let start = if s == 0 { 0 } else { l.ends[s - 1] };
+            l.forces[start..l.ends[s]].iter()
+        })
     }
 
     /// The active walls particle `i` may touch: those of its [`World::wall_mask`] when the mask
@@ -1631,6 +1679,21 @@ struct WallView {
 }
 
 impl WallView {
+    /// Appends the wall-force records of the candidates among the slots `r`, in slot order and
+    /// without the empty ones, to `out` as one more step.
+    ///
+    /// # Safety
+    /// No other thread may write the slots `r` of the records meanwhile.
+    unsafe fn log(&self, r: Range<usize>, out: &mut WallLog) {
+        for &i in slots_in(self.wall_candidates.all(), r) {
+            let i = i as usize;
+            let recs = self.wf.get(i..i + 1)[0].iter();
+            out.forces
+                .extend(recs.take_while(|f| f.wall != u32::MAX).copied());
+        }
+        out.ends.push(out.forces.len());
+    }
+
     /// The wall contacts of the candidates among the slots `r`.
     ///
     /// # Safety

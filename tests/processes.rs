@@ -271,40 +271,48 @@ impl driver::Process for EveryStep {
     }
 }
 
+/// What [`run_steps`] returns: steps made, calls of the counting process, the longest run of
+/// steps made at once, the saved state (JSON) and the log's events.
+type Ran = (usize, usize, usize, String, Vec<(Real, String)>);
+
+/// 1,000 steps of the scene with `extra`, on two threads (the team never serial): in runs of
+/// up to 50 steps ([`Scene::steps_deferring_kick`], `jobs`) or one by one, with a process
+/// that is never quiet and counts its calls listed first (`counter`).
+fn run_steps(extra: &str, jobs: bool, counter: bool) -> Ran {
+    let (_, mut sc) = scene(extra);
+    sc.world.parallel_min_particles = 0;
+    sc.world.set_threads(2);
+    let count = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    if counter {
+        sc.procs.insert(0, Box::new(EveryStep(count.clone())));
+    }
+    let (mut steps, mut longest) = (0, 0);
+    while steps < 1000 {
+        let made = if jobs {
+            sc.steps_deferring_kick(50.min(1000 - steps) as u64) as usize
+        } else {
+            sc.step_deferring_kick();
+            1
+        };
+        (steps, longest) = (steps + made, longest.max(made));
+    }
+    sc.world.complete_kick();
+    let counted = count.load(std::sync::atomic::Ordering::Relaxed);
+    let state = serde_json::to_string(&sc.save_state("t")).unwrap();
+    (steps, counted, longest, state, sc.log.events.clone())
+}
+
 #[test]
 fn a_process_that_is_not_quiet_sees_every_step_whatever_the_others_say() {
-    // Runs of steps in one job (two threads, the team never serial) where every process is
-    // quiet; a process that is not, listed before quiet ones (the outflow's is, at any time),
-    // must still be called around every step, and the settling and the gate must switch at
-    // the first step at t = 0 as in single steps. Without the counting process the jobs do run
-    // (after t = 0), with the results of single steps.
+    // Runs of steps in one job where every process is quiet; a process that is not, listed
+    // before quiet ones (the outflow's is, at any time), must still be called around every
+    // step, and the settling and the gate must switch at the first step at t = 0 as in single
+    // steps. Without the counting process the jobs do run (after t = 0), with the results of
+    // single steps.
     let fill = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.002\n";
-    let run = |jobs: bool, counter: bool| {
-        let (_, mut sc) = scene(fill);
-        sc.world.parallel_min_particles = 0;
-        sc.world.set_threads(2);
-        let count = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
-        if counter {
-            sc.procs.insert(0, Box::new(EveryStep(count.clone())));
-        }
-        let (mut steps, mut longest) = (0, 0);
-        while steps < 1000 {
-            let made = if jobs {
-                sc.steps_deferring_kick(50.min(1000 - steps) as u64) as usize
-            } else {
-                sc.step_deferring_kick();
-                1
-            };
-            (steps, longest) = (steps + made, longest.max(made));
-        }
-        sc.world.complete_kick();
-        let counted = count.load(std::sync::atomic::Ordering::Relaxed);
-        let state = serde_json::to_string(&sc.save_state("t")).unwrap();
-        (steps, counted, longest, state, sc.log.events.clone())
-    };
-    let (steps, counted, _, state, events) = run(true, true);
+    let (steps, counted, _, state, events) = run_steps(fill, true, true);
     assert_eq!(counted, steps, "{counted} calls in {steps} steps");
-    let (_, _, _, single, single_events) = run(false, true);
+    let (_, _, _, single, single_events) = run_steps(fill, false, true);
     assert!(state == single, "steps in jobs differ from single steps");
     assert_eq!(events, single_events);
     // The settling ends and the gate opens within a step of t = 0.
@@ -318,11 +326,35 @@ fn a_process_that_is_not_quiet_sees_every_step_whatever_the_others_say() {
         .find(|(_, e)| e.contains("gate"))
         .expect("gate opened");
     assert!(settled.0.abs() <= dt && opened.0.abs() <= dt, "{events:?}");
-    let (steps, _, longest, state, events) = run(true, false);
-    let (_, _, _, single, single_events) = run(false, false);
+    let (steps, _, longest, state, events) = run_steps(fill, true, false);
+    let (_, _, _, single, single_events) = run_steps(fill, false, false);
     assert!(
         longest > 10,
         "the longest job made {longest} of {steps} steps"
+    );
+    assert!(
+        state == single && events == single_events,
+        "jobs differ from single steps"
+    );
+}
+
+#[test]
+fn wall_pressure_binned_in_jobs_is_that_of_single_steps() {
+    // Steps in one job log each step's wall forces for the caller to bin step by step: the
+    // pressure accumulators (frame and window, saved with the state; the window ends within
+    // the run) are those of single steps, bit for bit, in a constant mass-flow discharge.
+    let extra = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.002\n\
+                 [discharge]\nmode = \"constant\"\n[pressure]\nsegments = 4\n\
+                 average_from_s = 0.0\naverage_to_s = 0.002\n";
+    let (steps, _, longest, state, events) = run_steps(extra, true, false);
+    let (_, _, _, single, single_events) = run_steps(extra, false, false);
+    assert!(
+        longest > 10,
+        "the longest job made {longest} of {steps} steps"
+    );
+    assert!(
+        state.contains("win_n") && state.contains("frame_n"),
+        "no pressure saved"
     );
     assert!(
         state == single && events == single_events,
