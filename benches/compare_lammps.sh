@@ -7,7 +7,8 @@
 # The repetitions are interleaved: round r runs siloflow on 1 and 2 threads, then LAMMPS on 1 and
 # 2 ranks, so that both see the host as it is in those minutes (a shared host's speed drifts by
 # tens of percent over a quarter of an hour). Each round prints its own ratio (its best siloflow
-# against its best LAMMPS); the last line is the best of all rounds against the best of all.
+# against its best LAMMPS); then the best of all rounds against the best of all, and the median
+# and range of the rounds' own ratios.
 # Usage: bash benches/compare_lammps.sh      (env: REPS=1, SKIP_LAMMPS=0, SKIP_PREP=1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,6 +21,7 @@ out=$(mktemp -d)
 $bin run scenarios/bench_reference.toml --duration 0 --out "$out/warm.rrd" >/dev/null 2>&1
 best_sf=0
 best_l=0
+ratios=""
 prep=${SKIP_PREP:-1}
 for r in $(seq 1 "$REPS"); do
   # What the host gives in these minutes (core-to-core latency, compute, cache and memory).
@@ -41,10 +43,14 @@ for r in $(seq 1 "$REPS"); do
   round_l=$(grep -o 'particle-steps/s = [0-9.e+]*' "$log" | awk '{print $3}' | sort -g | tail -1)
   best_l=$(python3 -c "print(max($best_l, $round_l))")
   python3 -c "print(f'round $r: best siloflow {$round_sf:.4g}, best LAMMPS {$round_l:.4g}: ratio {$round_sf/$round_l:.2f}x')"
+  ratios="$ratios $(python3 -c "print($round_sf/$round_l)")"
 done
 if [ "${SKIP_LAMMPS:-0}" = 1 ]; then exit 0; fi
-python3 - "$best_sf" "$best_l" <<'PY'
-import sys
+python3 - "$best_sf" "$best_l" $ratios <<'PY'
+import statistics, sys
 sf, lm = float(sys.argv[1]), float(sys.argv[2])
 print(f"best siloflow {sf:.4g} particle-steps/s, best LAMMPS {lm:.4g}: ratio {sf/lm:.2f}x (goal 10x)")
+rounds = [float(x) for x in sys.argv[3:]]
+# The rounds' own ratios (each round's programs saw the host in the same minutes).
+print(f"rounds' ratios: median {statistics.median(rounds):.2f}x, lowest {min(rounds):.2f}x, highest {max(rounds):.2f}x")
 PY

@@ -123,7 +123,7 @@ struct Meeting(Vec<Progress>);
 
 /// One thread's wall forces in the steps of a job of several steps ([`World::run_deferring`]
 /// with [`World::log_wall_forces`]): the records of its slots' wall contacts, step after step,
-/// and where each step's end.
+/// and where each step ends.
 #[derive(Clone, Debug, Default)]
 struct WallLog {
     forces: Vec<WallForce>,
