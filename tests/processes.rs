@@ -326,8 +326,15 @@ fn a_process_that_is_not_quiet_sees_every_step_whatever_the_others_say() {
         .find(|(_, e)| e.contains("gate"))
         .expect("gate opened");
     assert!(settled.0.abs() <= dt && opened.0.abs() <= dt, "{events:?}");
-    let (steps, _, longest, state, events) = run_steps(fill, true, false);
-    let (_, _, _, single, single_events) = run_steps(fill, false, false);
+    jobs_give_single_steps(fill);
+}
+
+/// The scene with `extra` run in jobs and in single steps ([`run_steps`], no counting
+/// process): some job makes more than 10 steps, and the states and events are the same.
+/// Returns the state.
+fn jobs_give_single_steps(extra: &str) -> String {
+    let (steps, _, longest, state, events) = run_steps(extra, true, false);
+    let (_, _, _, single, single_events) = run_steps(extra, false, false);
     assert!(
         longest > 10,
         "the longest job made {longest} of {steps} steps"
@@ -336,6 +343,7 @@ fn a_process_that_is_not_quiet_sees_every_step_whatever_the_others_say() {
         state == single && events == single_events,
         "jobs differ from single steps"
     );
+    state
 }
 
 #[test]
@@ -346,18 +354,9 @@ fn wall_pressure_binned_in_jobs_is_that_of_single_steps() {
     let extra = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.002\n\
                  [discharge]\nmode = \"constant\"\n[pressure]\nsegments = 4\n\
                  average_from_s = 0.0\naverage_to_s = 0.002\n";
-    let (steps, _, longest, state, events) = run_steps(extra, true, false);
-    let (_, _, _, single, single_events) = run_steps(extra, false, false);
-    assert!(
-        longest > 10,
-        "the longest job made {longest} of {steps} steps"
-    );
+    let state = jobs_give_single_steps(extra);
     assert!(
         state.contains("win_n") && state.contains("frame_n"),
         "no pressure saved"
-    );
-    assert!(
-        state == single && events == single_events,
-        "jobs differ from single steps"
     );
 }
