@@ -312,7 +312,9 @@ impl Scene {
         if k == 0 {
             return 0;
         }
-        let Some(below) = below.filter(|_| k > 1) else {
+        // (The pressure needs each step's wall forces: logged by the world in a job.)
+        let binned = self.pressure.is_none() || self.world.log_wall_forces;
+        let Some(below) = below.filter(|_| k > 1 && binned) else {
             self.step_deferring_kick();
             return 1;
         };
