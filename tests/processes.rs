@@ -275,10 +275,10 @@ impl driver::Process for EveryStep {
 /// steps made at once, the saved state (JSON) and the log's events.
 type Ran = (usize, usize, usize, String, Vec<(Real, String)>);
 
-/// 1,000 steps of the scene with `extra`, on two threads (the team never serial): in runs of
+/// `n` steps of the scene with `extra`, on two threads (the team never serial): in runs of
 /// up to 50 steps ([`Scene::steps_deferring_kick`], `jobs`) or one by one, with a process
 /// that is never quiet and counts its calls listed first (`counter`).
-fn run_steps(extra: &str, jobs: bool, counter: bool) -> Ran {
+fn run_steps(extra: &str, n: usize, jobs: bool, counter: bool) -> Ran {
     let (_, mut sc) = scene(extra);
     sc.world.parallel_min_particles = 0;
     sc.world.set_threads(2);
@@ -287,9 +287,9 @@ fn run_steps(extra: &str, jobs: bool, counter: bool) -> Ran {
         sc.procs.insert(0, Box::new(EveryStep(count.clone())));
     }
     let (mut steps, mut longest) = (0, 0);
-    while steps < 1000 {
+    while steps < n {
         let made = if jobs {
-            sc.steps_deferring_kick(50.min(1000 - steps) as u64) as usize
+            sc.steps_deferring_kick(50.min(n - steps) as u64) as usize
         } else {
             sc.step_deferring_kick();
             1
@@ -310,9 +310,9 @@ fn a_process_that_is_not_quiet_sees_every_step_whatever_the_others_say() {
     // steps. Without the counting process the jobs do run (after t = 0), with the results of
     // single steps.
     let fill = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.002\n";
-    let (steps, counted, _, state, events) = run_steps(fill, true, true);
+    let (steps, counted, _, state, events) = run_steps(fill, 1000, true, true);
     assert_eq!(counted, steps, "{counted} calls in {steps} steps");
-    let (_, _, _, single, single_events) = run_steps(fill, false, true);
+    let (_, _, _, single, single_events) = run_steps(fill, 1000, false, true);
     assert!(state == single, "steps in jobs differ from single steps");
     assert_eq!(events, single_events);
     // The settling ends and the gate opens within a step of t = 0.
@@ -326,15 +326,15 @@ fn a_process_that_is_not_quiet_sees_every_step_whatever_the_others_say() {
         .find(|(_, e)| e.contains("gate"))
         .expect("gate opened");
     assert!(settled.0.abs() <= dt && opened.0.abs() <= dt, "{events:?}");
-    jobs_give_single_steps(fill);
+    jobs_give_single_steps(fill, 1000);
 }
 
-/// The scene with `extra` run in jobs and in single steps ([`run_steps`], no counting
-/// process): some job makes more than 10 steps, and the states and events are the same.
-/// Returns the state.
-fn jobs_give_single_steps(extra: &str) -> String {
-    let (steps, _, longest, state, events) = run_steps(extra, true, false);
-    let (_, _, _, single, single_events) = run_steps(extra, false, false);
+/// The scene with `extra` run for `n` steps in jobs and in single steps ([`run_steps`], no
+/// counting process): some job makes more than 10 steps, and the states and events are the
+/// same. Returns the state.
+fn jobs_give_single_steps(extra: &str, n: usize) -> String {
+    let (steps, _, longest, state, events) = run_steps(extra, n, true, false);
+    let (_, _, _, single, single_events) = run_steps(extra, n, false, false);
     assert!(
         longest > 10,
         "the longest job made {longest} of {steps} steps"
@@ -350,13 +350,22 @@ fn jobs_give_single_steps(extra: &str) -> String {
 fn wall_pressure_binned_in_jobs_is_that_of_single_steps() {
     // Steps in one job log each step's wall forces for the caller to bin step by step: the
     // pressure accumulators (frame and window, saved with the state; the window ends within
-    // the run) are those of single steps, bit for bit, in a constant mass-flow discharge.
-    let extra = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.002\n\
+    // the run) are those of single steps, bit for bit, in a constant mass-flow discharge whose
+    // beans have fallen onto the walls (a 0.03-s settle, then 1.3 ms).
+    let extra = "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.03\n\
                  [discharge]\nmode = \"constant\"\n[pressure]\nsegments = 4\n\
-                 average_from_s = 0.0\naverage_to_s = 0.002\n";
-    let state = jobs_give_single_steps(extra);
+                 average_from_s = 0.0\naverage_to_s = 0.001\n";
+    let state = jobs_give_single_steps(extra, 7000);
+    let state: serde_json::Value = serde_json::from_str(&state).unwrap();
+    // The beans push on the walls in the window: some segment's sum is not zero.
+    let pushed = |key: &str| {
+        state["pressure"][key]
+            .as_array()
+            .is_some_and(|v| v.iter().any(|x| x.as_f64().is_some_and(|f| f > 0.0)))
+    };
     assert!(
-        state.contains("win_n") && state.contains("frame_n"),
-        "no pressure saved"
+        pushed("win_n") && pushed("frame_n"),
+        "no pressure binned: {}",
+        state["pressure"]
     );
 }
