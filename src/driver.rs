@@ -248,7 +248,6 @@ pub fn setup(scn: &Scenario) -> Scene {
     w.record_pair_forces = scn.force_network;
     let pressure = scn.pressure.as_ref().map(|pc| {
         w.record_wall_forces = true;
-        w.log_wall_forces = true;
         let walls: Vec<usize> = (0..w.walls.len())
             .filter(|&i| w.walls.list[i].name != "gate")
             .collect();
@@ -301,7 +300,7 @@ impl Scene {
     /// process is quiet ([`Process::quiet_below`]), the world makes them in one go
     /// ([`World::run_deferring`], which stops where a process would act), with the processes
     /// called before the first and after the last, and the wall pressure binned after, step by
-    /// step, from the wall forces the world logged ([`World::log_wall_forces`]). Returns the
+    /// step, from the wall forces the world logged ([`World::record_wall_forces`]). Returns the
     /// steps made (at least one where `k` > 0).
     pub fn steps_deferring_kick(&mut self, k: u64) -> u64 {
         // Quiet only if every process is (a `None` anywhere wins: not a NaN, which `max`
@@ -312,8 +311,9 @@ impl Scene {
         if k == 0 {
             return 0;
         }
-        // (The pressure needs each step's wall forces: logged by the world in a job.)
-        let binned = self.pressure.is_none() || self.world.log_wall_forces;
+        // (The pressure needs each step's wall forces: logged by the world in a job where it
+        // records them.)
+        let binned = self.pressure.is_none() || self.world.record_wall_forces;
         let Some(below) = below.filter(|_| k > 1 && binned) else {
             self.step_deferring_kick();
             return 1;

@@ -100,13 +100,12 @@ impl WallPressure {
 
     /// Bins the wall forces of the step just taken (needs `world.record_wall_forces`).
     pub fn accumulate(&mut self, world: &World) {
-        let records = world.wall_force_records();
-        let forces = records.flat_map(|rec| rec.iter().take_while(|r| r.wall != u32::MAX));
+        let forces = world.wall_force_records().flat_map(WallForce::live);
         self.bin(world, world.time, forces);
     }
 
     /// Bins the wall forces of the steps the last [`World::run_deferring`] logged
-    /// ([`World::log_wall_forces`]), step by step as [`WallPressure::accumulate`] after each
+    /// ([`World::record_wall_forces`]), step by step as [`WallPressure::accumulate`] after each
     /// of them: the same additions in the same order. `t0` (s) is the time before them.
     /// Returns the steps binned.
     pub fn accumulate_logged(&mut self, world: &World, t0: Real) -> usize {

@@ -122,7 +122,7 @@ struct Progress {
 struct Meeting(Vec<Progress>);
 
 /// One thread's wall forces in the steps of a job of several steps ([`World::run_deferring`]
-/// with [`World::log_wall_forces`]): the records of its slots' wall contacts, step after step,
+/// with [`World::record_wall_forces`]): the records of its slots' wall contacts, step after step,
 /// and where each step ends.
 #[derive(Clone, Debug, Default)]
 struct WallLog {
@@ -161,6 +161,11 @@ pub struct WallForce {
 }
 
 impl WallForce {
+    /// The entries of a particle's records that hold a contact (the others follow them).
+    pub fn live(rec: &[WallForce; MAX_WALL_CONTACTS]) -> impl Iterator<Item = &WallForce> {
+        rec.iter().take_while(|r| r.wall != u32::MAX)
+    }
+
     const NONE: WallForce = WallForce {
         wall: u32::MAX,
         s: 0.0,
@@ -233,11 +238,10 @@ pub struct World {
     pub record_pair_forces: bool,
     /// Per particle slot, the wall forces of the last step (when recorded).
     pub wall_forces: Vec<[WallForce; MAX_WALL_CONTACTS]>,
-    /// With [`World::record_wall_forces`], keep every step's wall forces in a job of several
-    /// steps ([`World::run_deferring`]) for [`World::logged_step`], so that the wall pressure
-    /// is binned step by step as after single steps.
-    pub log_wall_forces: bool,
-    /// Per thread, its wall forces of the last job of several steps.
+    /// Per thread, its wall forces of each step of the last job of several steps
+    /// ([`World::run_deferring`]), kept when they are recorded ([`World::record_wall_forces`])
+    /// for [`World::logged_step`], so that the wall pressure is binned step by step as after
+    /// single steps.
     wall_logs: Vec<WallLog>,
     /// A rebuild is due before the next force evaluation.
     pub needs_rebuild: bool,
@@ -343,7 +347,6 @@ impl World {
             record_wall_forces: false,
             record_pair_forces: false,
             wall_forces: Vec::new(),
-            log_wall_forces: false,
             wall_logs: Vec::new(),
             needs_rebuild: true,
             wall_mask: Vec::new(),
@@ -1044,7 +1047,7 @@ impl World {
             ..first_pairs
         };
         let wv = self.wall_view();
-        let log = self.log_wall_forces && self.record_wall_forces;
+        let log = self.record_wall_forces;
         if log && self.wall_logs.len() != threads {
             self.wall_logs.resize(threads, WallLog::default());
         }
@@ -1378,7 +1381,7 @@ impl World {
     }
 
     /// The steps of the last [`World::run_deferring`] whose wall forces were logged
-    /// ([`World::log_wall_forces`]): its steps made in one job (not one made by the caller
+    /// ([`World::record_wall_forces`]): its steps made in one job (not one made by the caller
     /// after it, nor single steps).
     pub fn logged_steps(&self) -> usize {
         self.wall_logs.first().map_or(0, |l| l.ends.len())
@@ -1687,9 +1690,8 @@ impl WallView {
     unsafe fn log(&self, r: Range<usize>, out: &mut WallLog) {
         for &i in slots_in(self.wall_candidates.all(), r) {
             let i = i as usize;
-            let recs = self.wf.get(i..i + 1)[0].iter();
             out.forces
-                .extend(recs.take_while(|f| f.wall != u32::MAX).copied());
+                .extend(WallForce::live(&self.wf.get(i..i + 1)[0]).copied());
         }
         out.ends.push(out.forces.len());
     }
