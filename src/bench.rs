@@ -242,7 +242,7 @@ pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)>
         sc.step();
         if sc.world.steps.is_multiple_of(frame_every) {
             let scan = sc.world.overlap_and_elastic_energy();
-            if guard.check(&sc, &scn, scan).is_some() {
+            if guard.check(&sc, scan).is_some() {
                 return None;
             }
         }

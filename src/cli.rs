@@ -155,6 +155,10 @@ pub fn main() -> i32 {
             Ok(scn) => {
                 let rep = check(&scn);
                 print!("{rep}");
+                if let Err(e) = driver::check_start(&scn) {
+                    eprintln!("error: {e}");
+                    return 2;
+                }
                 if rep.is_stable() {
                     0
                 } else {

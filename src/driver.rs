@@ -7,11 +7,13 @@
 //! recorder through the given sender. It returns the [`Summary`].
 
 use crate::arch::{ArchChange, ArchDetector, Outlet};
+use crate::boundary::OpenBoundaries;
 use crate::contact::{ContactLaw, Damping};
 use crate::inflow::{Band, DischargeMode, Inflow, Outflow};
 use crate::math::Vector;
 use crate::math::{Real, DIM};
 use crate::particles::MassModel;
+use crate::placement::{worst_overlap, STATE_TOLERANCE};
 use crate::pressure::SegmentSummary;
 use crate::pressure::WallPressure;
 use crate::scenario::Scenario;
@@ -44,8 +46,26 @@ pub struct RunLog {
     /// Particles that fell below the outlet while the gate was closed (they went through it).
     #[serde(default)]
     pub escaped: usize,
-    /// Text events (time s, text).
+    /// Particles removed because they left through an open boundary (over the top of a
+    /// silo, out of a scene without a wall on that side; see [`crate::boundary`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost: usize,
+    /// Text events (time s, text); warnings start with [`WARNING`].
     pub events: Vec<(Real, String)>,
+}
+
+/// The start of a warning event's text (the recorder logs it at level WARN).
+pub const WARNING: &str = "WARNING: ";
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+impl RunLog {
+    /// Adds a warning event at time `t` (s).
+    pub fn warn(&mut self, t: Real, text: String) {
+        self.events.push((t, format!("{WARNING}{text}")));
+    }
 }
 
 /// A scene's hook into the step loop (MercuryDPM's actionsBeforeTimeStep / AfterTimeStep).
@@ -167,6 +187,8 @@ pub struct Scene {
     pub force_network: bool,
     /// Overlap marking threshold (fraction of the smaller radius).
     pub overlap_mark_ratio: Option<Real>,
+    /// Where beans may leave the scene, and what becomes of them.
+    pub boundaries: OpenBoundaries,
 }
 
 /// Builds the scene of a scenario: the world (adjusted for settling), the processes it needs
@@ -273,6 +295,10 @@ pub fn setup(scn: &Scenario) -> Scene {
         }
         _ => None,
     };
+    let boundaries = match (silo, w.walls.find("left_wall"), w.walls.find("right_wall")) {
+        (Some(s), Some(l), Some(r)) => OpenBoundaries::silo(s.width, s.height, (l, r)),
+        _ => OpenBoundaries::scene_box(&w),
+    };
     Scene {
         world: w,
         procs,
@@ -281,6 +307,7 @@ pub fn setup(scn: &Scenario) -> Scene {
         arch,
         force_network: scn.force_network,
         overlap_mark_ratio: scn.overlap_mark_ratio,
+        boundaries,
     }
 }
 
@@ -337,6 +364,11 @@ impl Scene {
         made
     }
 
+    /// Removes the beans that left through an open boundary ([`OpenBoundaries::sweep`]).
+    pub fn sweep_boundaries(&mut self) -> usize {
+        self.boundaries.sweep(&mut self.world, &mut self.log)
+    }
+
     fn step_with(&mut self, defer_kick: bool) {
         for p in self.procs.iter_mut() {
             p.before_step(&mut self.world, &mut self.log);
@@ -366,6 +398,23 @@ impl Scene {
         }
     }
 
+    /// Starts this scene from the beans of a saved state (`[particles.fill] method = "state"`):
+    /// their positions, velocities, spins and contact springs, the walls' states (an open gate
+    /// stays open) and the time. The scenario's own contact laws, time step, processes,
+    /// counters and pressure measurement start afresh: the state may come from another
+    /// scenario, with other processes (a settled lattice fill, say).
+    pub fn start_from_state(&mut self, s: SavedState, scn: &Scenario) -> Result<(), String> {
+        if s.format != STATE_FORMAT {
+            return Err(format!(
+                "state format \"{}\" is not \"{STATE_FORMAT}\"",
+                s.format
+            ));
+        }
+        self.world.import(s.world)?;
+        (self.world.pp, self.world.pw, self.world.dt) = (scn.pp, scn.pw, scn.dt);
+        check_state_placement(&self.world)
+    }
+
     /// Restores a state saved from a scene of the same scenario.
     pub fn load_state(&mut self, s: SavedState) -> Result<(), String> {
         if s.format != STATE_FORMAT {
@@ -383,6 +432,7 @@ impl Scene {
             ));
         }
         self.world.import(s.world)?;
+        check_state_placement(&self.world)?;
         for (p, v) in self.procs.iter_mut().zip(&s.processes) {
             p.load(v)?;
         }
@@ -392,6 +442,25 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// Refuses a loaded state with a bean overlapping a wall or another bean beyond
+/// [`STATE_TOLERANCE`] of its radius: it was not saved from a run of these walls (see
+/// [`crate::placement`]).
+fn check_state_placement(w: &World) -> Result<(), String> {
+    let p = &w.particles;
+    let Some(o) = worst_overlap(&p.pos, &p.radius, &w.walls, STATE_TOLERANCE) else {
+        return Ok(());
+    };
+    let name = |j: usize| format!("particle {}", p.id[j]);
+    let x = p.pos[o.bean];
+    Err(format!(
+        "the state's {} at ({:.4}, {:.4}) m {}: a state holds the overlaps of its contacts under load (well below that), so this one was not saved from a run of this scenario's walls and beans: save it again from this scenario (`siloflow run --save-state`)",
+        name(o.bean),
+        x.x,
+        x.y,
+        o.describe(&w.walls, STATE_TOLERANCE, name)
+    ))
 }
 
 /// Version tag of saved states.
@@ -592,23 +661,30 @@ impl EnergyGuard {
     }
 }
 
-/// Beans that left a silo through a wall or the closed gate (a sign of tunnelling at too large
-/// a dt), if any.
-pub fn escape_check(scene: &Scene, scn: &Scenario) -> Option<String> {
-    let s = scn.silo.as_ref()?;
-    let p = &scene.world.particles;
-    for i in 0..p.len() {
-        let x = p.pos[i];
-        if x.x < -p.radius[i] || x.x > s.width + p.radius[i] || x.y > s.height + 1.0 {
-            return Some(format!(
-                "step {}: particle {} left the silo through a wall at ({:.4}, {:.4}) m (t = {:.6} s): the time step is too large for the contacts",
-                scene.world.steps, p.id[i], x.x, x.y, scene.world.time
-            ));
-        }
+/// Beans that went through a wall or the closed gate between two steps (tunnelling: the time
+/// step is too large for the contacts), if any. Beans that leave through an open boundary are
+/// not this: they are removed with a warning ([`crate::boundary`]).
+pub fn escape_check(scene: &Scene) -> Option<String> {
+    let w = &scene.world;
+    if let Some(c) = w.crossing() {
+        let wall = w.walls.list.get(c.wall).map_or("?", |wl| wl.name.as_str());
+        let at =
+            w.nl.slot_of(c.id)
+                .filter(|&s| s < w.particles.len() && w.particles.id[s] == c.id)
+                .or_else(|| w.particles.id.iter().position(|&id| id == c.id))
+                .map(|s| {
+                    let x = w.particles.pos[s];
+                    format!(" (now at ({:.4}, {:.4}) m)", x.x, x.y)
+                })
+                .unwrap_or_default();
+        return Some(format!(
+            "step {}: particle {}{at} went through the wall \"{wall}\" between two steps, by t = {:.6} s: tunnelling, the time step is too large for the contacts (or the contact too soft for the impact): run `siloflow check` for the stable dt and lower `time.dt_s`",
+            w.steps, c.id, w.time
+        ));
     }
     if scene.log.escaped > 0 {
         return Some(format!(
-            "step {}: {} particle(s) went through the closed gate (t = {:.6} s): the time step is too large for the contacts",
+            "step {}: {} particle(s) went through the closed gate (t = {:.6} s): tunnelling, the time step is too large for the contacts: run `siloflow check` for the stable dt and lower `time.dt_s`",
             scene.world.steps, scene.log.escaped, scene.world.time
         ));
     }
@@ -634,11 +710,12 @@ impl Guard {
 
     /// Checks the scene; `scan` is its current largest overlap / radius and elastic energy (J)
     /// ([`World::overlap_and_elastic_energy`]).
-    pub fn check(&mut self, scene: &Scene, scn: &Scenario, scan: (Real, Real)) -> Option<String> {
+    pub fn check(&mut self, scene: &Scene, scan: (Real, Real)) -> Option<String> {
         let (overlap, elastic) = scan;
-        guard(&scene.world, self.max_overlap_ratio, overlap)
+        // A bean through a wall first: it is the cause of the overlaps and energy that follow.
+        escape_check(scene)
+            .or_else(|| guard(&scene.world, self.max_overlap_ratio, overlap))
             .or_else(|| self.energy.check(&scene.world, &scene.log, elastic))
-            .or_else(|| escape_check(scene, scn))
     }
 }
 
@@ -722,6 +799,20 @@ fn save_cache(scene: &mut Scene, need: &mut Option<std::path::PathBuf>, scn: &Sc
     }
 }
 
+/// The checks of a run's start that need more than the scenario file: a state fill's file is
+/// read and its beans' placement checked ([`crate::placement`]); the beans the file places
+/// were checked when it was read.
+pub fn check_start(scn: &Scenario) -> Result<(), String> {
+    if let Some(Fill {
+        method: FillMethod::State { path },
+        ..
+    }) = &scn.fill
+    {
+        setup(scn).start_from_state(SavedState::read(path)?, scn)?;
+    }
+    Ok(())
+}
+
 /// Where a run starts from, besides the scenario itself.
 #[derive(Clone, Debug, Default)]
 pub struct StartFrom {
@@ -749,7 +840,7 @@ pub fn run(
         ..
     }) = &scn.fill
     {
-        scene.load_state(SavedState::read(path)?)?;
+        scene.start_from_state(SavedState::read(path)?, scn)?;
         started_from = format!("state {}", path.display());
     }
     if let Some(path) = &start.resume {
@@ -875,7 +966,7 @@ pub fn run(
         // One scan gives the frame its largest overlap and the guard its elastic energy.
         let scan = scene.world.overlap_and_elastic_energy();
         let f = frame(scene, scan.0);
-        let g = watch.check(scene, scn, scan);
+        let g = watch.check(scene, scan);
         let t = f.t;
         let _ = tx.send(Message::Frame(f));
         if let Some(pr) = scene.pressure.as_mut() {
@@ -912,20 +1003,23 @@ pub fn run(
                 let made = scene.steps_deferring_kick(checked - now - 1);
                 particle_steps += len * made as f64;
             }
+            let at_guard = scene.world.steps.is_multiple_of(guard_every);
+            if at_guard || scene.world.steps.is_multiple_of(frame_every) {
+                scene.sweep_boundaries();
+            }
             while sent_events < scene.log.events.len() {
                 let (t, text) = scene.log.events[sent_events].clone();
-                let _ = tx.send(Message::Event {
-                    t,
-                    text,
-                    level: "INFO",
-                });
+                let level = if text.starts_with(WARNING) {
+                    "WARN"
+                } else {
+                    "INFO"
+                };
+                let _ = tx.send(Message::Event { t, text, level });
                 sent_events += 1;
             }
-            if scene.world.steps.is_multiple_of(guard_every)
-                && !scene.world.steps.is_multiple_of(frame_every)
-            {
+            if at_guard && !scene.world.steps.is_multiple_of(frame_every) {
                 let scan = scene.world.overlap_and_elastic_energy();
-                if let Some(reason) = watch.check(&scene, scn, scan) {
+                if let Some(reason) = watch.check(&scene, scan) {
                     stop = Some(Stop::BlowUp(reason));
                     break;
                 }
@@ -1056,6 +1150,7 @@ pub fn run(
         flow_rate_window_s: flow.map(|f| [f.2, f.3]),
         inserted: scene.log.inserted,
         reinserted: scene.log.reinserted,
+        lost: scene.log.lost,
         wall_segments: segments,
         arch_events: scene
             .arch

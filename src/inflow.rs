@@ -12,6 +12,7 @@ use crate::driver::{Process, RunLog};
 use crate::fill::{Rng, SizeClass};
 use crate::math::{Real, Vector};
 use crate::particles::{MassModel, ParticleInit, Particles};
+use crate::walls::Walls;
 use crate::world::World;
 
 /// Attempts at a free spot per particle and step.
@@ -31,8 +32,15 @@ pub struct Band {
 }
 
 /// A free position for a particle of radius `r` in `band`, if one is found in `ATTEMPTS` tries.
-/// A position is free when it overlaps no particle (centres at least r_i + r apart).
-pub fn find_free_spot(p: &Particles, r: Real, band: &Band, rng: &mut Rng) -> Option<Vector> {
+/// A position is free when it overlaps no particle (centres at least r_i + r apart) and no
+/// active wall (its centre at least r from it).
+pub fn find_free_spot(
+    p: &Particles,
+    walls: &Walls,
+    r: Real,
+    band: &Band,
+    rng: &mut Rng,
+) -> Option<Vector> {
     let rmax = p.max_radius().max(r);
     for _ in 0..ATTEMPTS {
         let x = band.x0 + r + (band.x1 - band.x0 - 2.0 * r) * rng.uniform();
@@ -42,7 +50,12 @@ pub fn find_free_spot(p: &Particles, r: Real, band: &Band, rng: &mut Rng) -> Opt
             let dy = q.y - y;
             dy.abs() >= r + rmax || (q - c).norm_squared() >= (r + rq) * (r + rq)
         });
-        if free {
+        if free
+            && walls
+                .list
+                .iter()
+                .all(|w| !w.active || w.closest(&c).dist >= r)
+        {
             return Some(c);
         }
     }
@@ -141,7 +154,8 @@ impl Process for Inflow {
             if self.owed < vol {
                 break;
             }
-            let Some(pos) = find_free_spot(&w.particles, r, &self.band, &mut self.rng) else {
+            let Some(pos) = find_free_spot(&w.particles, &w.walls, r, &self.band, &mut self.rng)
+            else {
                 log.insert_retries += 1;
                 break;
             };
@@ -175,13 +189,13 @@ impl Process for Inflow {
             .volume(0.5 * self.classes.iter().map(|c| c.diameter).fold(0.0, Real::max));
         if !self.warned && self.owed > 20.0 * vmean {
             self.warned = true;
-            log.events.push((
+            log.warn(
                 w.time,
                 format!(
-                    "WARNING inflow falls behind the requested {:.1} ml/s (no free spot in the inlet band): widen particles.fill.inlet_width_m or raise inlet_speed_m_s",
+                    "inflow falls behind the requested {:.1} ml/s (no free spot in the inlet band): widen particles.fill.inlet_width_m or raise inlet_speed_m_s",
                     self.rate_m3_s * 1e6
                 ),
-            ));
+            );
             eprintln!(
                 "warning: t = {:.3} s: the inflow falls behind the requested {:.1} ml/s: widen particles.fill.inlet_width_m or raise inlet_speed_m_s",
                 w.time,
@@ -270,7 +284,7 @@ impl Process for Outflow {
         let mut k = 0;
         while k < self.queue.len() {
             let (r, class, stratum) = self.queue[k];
-            match find_free_spot(&w.particles, r, &self.band, &mut self.rng) {
+            match find_free_spot(&w.particles, &w.walls, r, &self.band, &mut self.rng) {
                 Some(pos) => {
                     let slot = w.particles.len();
                     w.particles.push(

@@ -8,6 +8,7 @@
 pub mod arch;
 pub mod balance;
 pub mod bench;
+pub mod boundary;
 pub mod check;
 pub mod cli;
 pub mod contact;
@@ -20,6 +21,7 @@ pub mod math;
 pub mod pair_kernel;
 pub mod parallel;
 pub mod particles;
+pub mod placement;
 pub mod pressure;
 #[cfg(feature = "rerun")]
 pub mod recorder;

@@ -11,6 +11,7 @@ use crate::fill::{lattice_fill, SizeClass};
 use crate::integrator::Integrator;
 use crate::math::{Real, Vector};
 use crate::particles::{MassModel, ParticleInit, Particles};
+use crate::placement::{worst_overlap, Other, PLACED_TOLERANCE};
 use crate::silo::{AngleFrom, Silo};
 use crate::walls::{Wall, Walls};
 use crate::world::World;
@@ -486,6 +487,42 @@ impl Ctx<'_> {
     }
 }
 
+impl Ctx<'_> {
+    /// Refuses a start whose placed beans (the lattice fill, then the bodies) overlap a wall or
+    /// each other beyond [`PLACED_TOLERANCE`] (see [`crate::placement`]).
+    fn placement(&self, scn: &Scenario) -> Result<(), ScenarioError> {
+        let p = scn.initial_particles();
+        let walls = scn.all_walls();
+        let lattice = p.len() - scn.bodies.len();
+        let Some(o) = worst_overlap(&p.pos, &p.radius, &walls, PLACED_TOLERANCE) else {
+            return Ok(());
+        };
+        let name = |j: usize| {
+            if j >= lattice {
+                format!("bodies.{}", j - lattice)
+            } else {
+                format!(
+                    "lattice bean {j} at ({:.4}, {:.4}) m",
+                    p.pos[j].x, p.pos[j].y
+                )
+            }
+        };
+        let what = o.describe(&walls, PLACED_TOLERANCE, name);
+        if o.bean >= lattice {
+            let i = o.bean - lattice;
+            return Err(self.err(
+                &format!("bodies.{i}.position_m"),
+                format!("body {i} {what}: {}", o.advice()),
+            ));
+        }
+        let fix = match o.other {
+            Other::Wall(_) => "an extra `[[walls]]` segment crosses the lattice fill: move it out of the silo, or give these beans as `[[bodies]]`",
+            Other::Bean(_) => "a body lies in the lattice fill (it fills the silo bottom-up): move the body above the fill or out of the silo",
+        };
+        Err(self.err("particles.fill", format!("{} {what}: {fix}", name(o.bean))))
+    }
+}
+
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
@@ -848,17 +885,6 @@ impl Scenario {
                 class: 0,
             });
         }
-        for i in 0..bodies.len() {
-            for j in 0..i {
-                let (a, b) = (&bodies[i], &bodies[j]);
-                if (a.pos - b.pos).norm() < a.radius + b.radius {
-                    return Err(cx.err(
-                        &format!("bodies.{i}.position_m"),
-                        format!("overlaps body {j}: move it apart"),
-                    ));
-                }
-            }
-        }
         let gravity = match &file.gravity_m_s2 {
             Some(g) => cx.vec2("gravity_m_s2", g)?,
             None => Vector::new(0.0, -9.81),
@@ -1042,6 +1068,7 @@ impl Scenario {
             };
             scn.dt = (rep.min_contact_time / steps).min(fraction * stable);
         }
+        cx.placement(&scn)?;
         Ok(scn)
     }
 

@@ -58,6 +58,9 @@ pub struct Summary {
     pub inserted: usize,
     /// Particles that re-entered at the top (constant mass flow).
     pub reinserted: usize,
+    /// Beans removed because they left through an open boundary: over the top of the silo, or
+    /// out of a scene without a wall on that side (each with a warning event).
+    pub lost: usize,
     /// Per wall segment: mean normal and shear pressure over the window.
     pub wall_segments: Vec<crate::pressure::SegmentSummary>,
     /// Arches detected over the outlet.

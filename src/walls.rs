@@ -96,6 +96,23 @@ impl Wall {
         WallHit { n, dist, s, part }
     }
 
+    /// Whether the straight path from `from` to `to` goes through the segment between its
+    /// ends: the two points lie strictly on either side of its line and the path meets the
+    /// line within 0..L (a particle centre that did so between two steps tunnelled).
+    pub fn crossed(&self, from: &Vector, to: &Vector) -> bool {
+        let side = |p: &Vector| {
+            let r = p - self.a;
+            self.t.x * r.y - self.t.y * r.x
+        };
+        let (s0, s1) = (side(from), side(to));
+        if !(s0 > 0.0 && s1 < 0.0 || s0 < 0.0 && s1 > 0.0) {
+            return false;
+        }
+        let u = s0 / (s0 - s1);
+        let at = (from + (to - from) * u - self.a).dot(&self.t);
+        (0.0..=self.len).contains(&at)
+    }
+
     /// The shared-vertex flag of the end a hit touches (false for a middle hit).
     #[inline(always)]
     pub fn end_is_shared(&self, part: WallPart) -> bool {
@@ -189,5 +206,18 @@ mod tests {
         assert_eq!(h.part, WallPart::EndB);
         assert!((h.dist - 0.5).abs() < 1e-15);
         assert!((h.n - Vector::new(0.6, -0.8)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn a_path_crosses_only_through_the_middle() {
+        let w = Wall::new("w", Vector::new(0.0, 0.0), Vector::new(1.0, 0.0));
+        let (up, down) = (Vector::new(0.5, 0.1), Vector::new(0.5, -0.1));
+        assert!(w.crossed(&up, &down) && w.crossed(&down, &up));
+        // Beyond an end, on one side, or ending on the line: no crossing.
+        assert!(!w.crossed(&Vector::new(1.2, 0.1), &Vector::new(1.2, -0.1)));
+        assert!(!w.crossed(&up, &Vector::new(0.7, 0.05)));
+        assert!(!w.crossed(&up, &Vector::new(0.5, 0.0)));
+        // A slanted path that meets the line inside the segment.
+        assert!(w.crossed(&Vector::new(-0.05, 0.1), &Vector::new(0.15, -0.1)));
     }
 }

@@ -87,6 +87,29 @@ impl WallRef {
     }
 }
 
+/// The first wall crossing of the run ([`World::crossing`]): a particle whose centre went
+/// through the middle of a wall segment between two steps (tunnelling, a time step too large
+/// for the contacts). Written by the wall contacts of any thread with one compare-and-swap,
+/// and only when a crossing happens, so the step takes no lock: 0 while none, else
+/// `(id + 1) << 32 | wall`.
+#[derive(Debug, Default)]
+struct CrossingFlag([AtomicU64; 1]);
+
+impl Clone for CrossingFlag {
+    fn clone(&self) -> Self {
+        CrossingFlag([AtomicU64::new(self.0[0].load(Ordering::Relaxed))])
+    }
+}
+
+/// A wall crossing found by the wall contacts ([`World::crossing`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crossing {
+    /// Id of the particle.
+    pub id: u32,
+    /// Index of the wall it went through.
+    pub wall: usize,
+}
+
 /// Sets its flag when dropped while its thread unwinds from a panic.
 struct AbortOnPanic<'a>(&'a AtomicBool);
 
@@ -299,6 +322,8 @@ pub struct World {
     ahead_springs: Vec<Tangent>,
     /// The threads' progress in a job of several steps ([`World::run_deferring`]).
     meeting: Meeting,
+    /// The first wall crossing the wall contacts found ([`World::crossing`]).
+    crossing: CrossingFlag,
     /// Make every part that can be made ahead of the rebuild decision ahead of it, whatever
     /// the other threads' progress (for the tests of [`World::kick_drift_and_pairs`]).
     #[cfg(test)]
@@ -372,6 +397,7 @@ impl World {
             always_zero_bands: false,
             ahead_springs: Vec::new(),
             meeting: Meeting::default(),
+            crossing: CrossingFlag::default(),
             #[cfg(test)]
             always_ahead: false,
         }
@@ -403,6 +429,25 @@ impl World {
     /// infinity when unknown (particles were added or moved by hand since).
     pub fn lowest_y(&self) -> Real {
         self.lowest_y
+    }
+
+    /// The first particle whose centre went through the middle of a wall between two steps
+    /// (velocity Verlet schemes), if any: tunnelling, which a time step too large for the
+    /// contacts causes. Found by the wall contacts of the step it happens in (the centre before
+    /// the drift, `x - v dt`, and after it lie on either side of the segment, and the path
+    /// crosses it between its ends); the run guard stops the run on it.
+    pub fn crossing(&self) -> Option<Crossing> {
+        let v = self.crossing.0[0].load(Ordering::Relaxed);
+        (v != 0).then(|| Crossing {
+            id: ((v >> 32) - 1) as u32,
+            wall: (v & 0xffff_ffff) as usize,
+        })
+    }
+
+    /// Records a wall crossing found elsewhere (a particle outside the silo below the top of
+    /// its walls: it went through one), unless one is recorded already.
+    pub fn flag_crossing(&self, c: Crossing) {
+        flag_crossing(&self.crossing.0[0], c.id, c.wall);
     }
 
     /// The balance sized for the team (even cuts after a change of its size).
@@ -1232,6 +1277,8 @@ impl World {
             walls: SharedMut::new(&mut self.walls.list),
             wall_mask: SharedMut::new(&mut self.wall_mask),
             wall_candidates: SharedMut::new(&mut self.wall_candidates),
+            id: SharedMut::new(&mut p.id),
+            crossing: SharedMut::read_only(&self.crossing.0),
             law: self.pw,
             integ: self.integrator,
             dt: self.dt,
@@ -1544,6 +1591,7 @@ impl World {
         self.lowest_y = Real::NEG_INFINITY;
         self.pairs_prepared_for = None;
         self.pending_kick = None;
+        self.crossing = CrossingFlag::default();
         let n = self.particles.len();
         self.span_flags.resize(self.team.size(), false);
         if self.record_wall_forces {
@@ -1674,6 +1722,10 @@ struct WallView {
     walls: SharedMut<crate::walls::Wall>,
     wall_mask: SharedMut<u64>,
     wall_candidates: SharedMut<u32>,
+    /// Particle ids, for the crossing report.
+    id: SharedMut<u32>,
+    /// Where a wall crossing is reported ([`World::crossing`]).
+    crossing: SharedMut<AtomicU64>,
     law: ContactLaw,
     integ: Integrator,
     /// Time step (s).
@@ -1721,7 +1773,7 @@ impl WallView {
             } else {
                 None
             };
-            let (fw, tw) = wall_contacts(
+            let (fw, tw, crossed) = wall_contacts(
                 walls,
                 mask[i],
                 &self.law,
@@ -1735,6 +1787,9 @@ impl WallView {
                 self.integ,
                 rec,
             );
+            if let Some(w) = crossed {
+                flag_crossing(&self.crossing.all()[0], self.id.all()[i], w);
+            }
             self.wall_f.range(i..i + 1)[0] = fw;
             self.wall_t.range(i..i + 1)[0] = tw;
         }
@@ -2208,7 +2263,7 @@ fn wall_contacts(
     dt: Real,
     integ: Integrator,
     rec: Option<&mut [WallForce; MAX_WALL_CONTACTS]>,
-) -> (Vector, AngVector) {
+) -> (Vector, AngVector, Option<usize>) {
     let mut hits = [(0usize, None); MAX_WALL_CONTACTS];
     let mut nh = 0;
     for (w, wall) in walls.iter().enumerate() {
@@ -2230,7 +2285,19 @@ fn wall_contacts(
         if let Some(rec) = rec {
             *rec = [WallForce::NONE; MAX_WALL_CONTACTS];
         }
-        return (f, t);
+        return (f, t, None);
+    }
+    // Tunnelling: with velocity Verlet the centre before this step's drift was x - v dt; a
+    // centre that went through the middle of a wall since lies just beyond it now (a hit).
+    let mut crossed = None;
+    if integ.is_verlet() {
+        let before = x - v * dt;
+        for &(w, h) in &hits[..nh] {
+            if h.is_some_and(|h| h.part == WallPart::Middle) && walls[w].crossed(&before, x) {
+                crossed = Some(w);
+                break;
+            }
+        }
     }
     // The old springs, copied whole (stored a step ago), while the new ones are written in
     // place field by field: an array built on the stack and copied whole was read back with
@@ -2300,7 +2367,13 @@ fn wall_contacts(
             rec[k] = WallForce::NONE;
         }
     }
-    (f, t)
+    (f, t, crossed)
+}
+
+/// Records the crossing of wall `wall` by particle `id` in `flag` unless one is recorded.
+fn flag_crossing(flag: &AtomicU64, id: u32, wall: usize) {
+    let v = (id as u64 + 1) << 32 | wall as u64;
+    let _ = flag.compare_exchange(0, v, Ordering::Relaxed, Ordering::Relaxed);
 }
 
 #[cfg(test)]

@@ -369,3 +369,53 @@ fn wall_pressure_binned_in_jobs_is_that_of_single_steps() {
         state["pressure"]
     );
 }
+
+#[test]
+fn a_state_whose_beans_overlap_the_walls_is_refused_by_check_and_run() {
+    // A settled pile saved with a shelf far above the silo, loaded into a scene whose shelf
+    // cuts through the pile.
+    let shelf =
+        |y: f64| format!("[[walls]]\nname = \"shelf\"\na_m = [0.0, {y}]\nb_m = [0.2, {y}]\n");
+    let (_, mut sc) = scene(&format!(
+        "[particles.fill]\nmethod = \"lattice\"\nsettle_s = 0.05\n{}",
+        shelf(2.0)
+    ));
+    while sc.world.time < 0.0 {
+        sc.step();
+    }
+    let path = std::env::temp_dir().join(format!("siloflow-shelf-{}.json", std::process::id()));
+    sc.save_state("t").write(&path).unwrap();
+    let from_state = |y: f64| {
+        scene(&format!(
+            "[particles.fill]\nmethod = \"state\"\nstate_file = \"{}\"\n{}",
+            path.display(),
+            shelf(y)
+        ))
+        .0
+    };
+    // The pile starts a scene of the same walls (a state fill with other processes).
+    driver::check_start(&from_state(2.0)).expect("the pile fits its own walls");
+    let scn = from_state(0.05);
+    let e = driver::check_start(&scn).expect_err("the shelf cuts the pile");
+    for part in [
+        "particle",
+        "wall \"shelf\"",
+        "mm",
+        "% of its radius",
+        "save it again",
+    ] {
+        assert!(e.contains(part), "{part}: {e}");
+    }
+    let (tx, _rx) = crossbeam_channel::unbounded();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let opts = driver::RunOptions {
+        duration: Some(0.01),
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    let run = driver::run(&scn, &opts, &driver::StartFrom::default(), &tx);
+    assert_eq!(run.err(), Some(e));
+    let _ = std::fs::remove_file(&path);
+}

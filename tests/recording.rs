@@ -281,7 +281,7 @@ fn blow_up_stops_with_the_cause_and_keeps_the_recording() {
         "overlap",
         "non-finite",
         "energy",
-        "left the silo",
+        "went through the wall",
         "closed gate",
     ];
     assert!(

@@ -169,18 +169,86 @@ position_m = [0.004, 0.0]
 }
 
 #[test]
-fn shipped_scenarios_parse_and_only_the_literal_one_is_unstable() {
+fn shipped_scenarios_parse_and_are_stable() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios");
     let mut seen = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
             let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            let stable = siloflow::check::check(&s).is_stable();
-            let literal = p.file_stem().unwrap() == "paper_literal_damping";
-            assert_eq!(stable, !literal, "{}", p.display());
+            let rep = siloflow::check::check(&s);
+            assert!(rep.is_stable(), "{}:\n{rep}", p.display());
             seen += 1;
         }
     }
     assert!(seen >= 3);
+}
+
+const FLOOR: &str = r#"
+[time]
+dt_s = 2e-6
+duration_s = 0.1
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+[[walls]]
+name = "floor"
+a_m = [-0.05, 0.0]
+b_m = [0.05, 0.0]
+"#;
+
+#[test]
+fn a_body_sunk_into_a_floor_is_refused_with_the_overlap_and_the_fix() {
+    // A 7.5 mm bean 20 % of its radius into the floor.
+    let e = err(&format!(
+        "{FLOOR}[[bodies]]\ndiameter_m = 0.0075\nposition_m = [0.0, 0.003]\n"
+    ));
+    assert_eq!(e.key, "bodies.0.position_m", "{e}");
+    assert_eq!(e.line, Some(15), "{e}");
+    for part in [
+        "wall \"floor\"",
+        "0.750 mm",
+        "20.0 %",
+        "at most 1 %",
+        "move its centre",
+    ] {
+        assert!(e.message.contains(part), "{part}: {e}");
+    }
+    // Resting on it (within the tolerance) is accepted.
+    let ok = format!("{FLOOR}[[bodies]]\ndiameter_m = 0.0075\nposition_m = [0.0, 0.00375]\n");
+    Scenario::from_str(&ok, "t").expect("touching the floor is fine");
+}
+
+#[test]
+fn a_wall_through_the_lattice_fill_is_refused_with_the_bean() {
+    let src = r#"
+[time]
+dt_s = 5e-6
+duration_s = 0.1
+[silo]
+width_m = 0.2
+height_m = 0.5
+hopper_angle_deg = 45
+outlet_width_m = 0.04
+[particles]
+density_kg_m3 = 1033
+classes = [{ diameter_m = 0.006, count = 300 }]
+[particles.fill]
+method = "lattice"
+settle_s = 0.1
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+[[walls]]
+name = "shelf"
+a_m = [0.0, 0.05]
+b_m = [0.2, 0.05]
+"#;
+    let e = err(src);
+    assert_eq!(e.key, "particles.fill", "{e}");
+    for part in ["lattice bean", "wall \"shelf\"", "mm", "%", "[[walls]]"] {
+        assert!(e.message.contains(part), "{part}: {e}");
+    }
 }

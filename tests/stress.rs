@@ -234,3 +234,122 @@ damping = {{ gamma_per_s = 139.62 }}
     let (bad, why, _) = run(2.0 * stable);
     assert_eq!(bad, "blown_up", "{why:?}");
 }
+
+/// A small open silo holding one bean with the given velocity (m/s), at the time step `dt_s`.
+fn thrown_bean(pos: (f64, f64), vel: (f64, f64), dt_s: f64) -> siloflow::scenario::Scenario {
+    let src = format!(
+        r#"
+[time]
+dt_s = {dt_s}
+duration_s = 0.3
+[silo]
+width_m = 0.2
+height_m = 0.5
+hopper_angle_deg = 45
+outlet_width_m = 0.04
+[discharge]
+mode = "closed"
+[materials.particle_particle]
+damping = {{ restitution = 0.5 }}
+[materials.particle_wall]
+damping = {{ restitution = 0.5 }}
+[[bodies]]
+diameter_m = 0.0075
+position_m = [{}, {}]
+velocity_m_s = [{}, {}]
+"#,
+        pos.0, pos.1, vel.0, vel.1
+    );
+    siloflow::scenario::Scenario::from_str(&src, "thrown").unwrap()
+}
+
+fn run_quietly(scn: &siloflow::scenario::Scenario) -> siloflow::summary::Summary {
+    let (tx, _rx) = crossbeam_channel::unbounded();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let opts = siloflow::driver::RunOptions {
+        duration: None,
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    siloflow::driver::run(scn, &opts, &siloflow::driver::StartFrom::default(), &tx).unwrap()
+}
+
+#[test]
+fn a_bean_through_a_side_wall_stops_the_run_as_tunnelling_with_the_dt_advice() {
+    // 80 m/s into the right wall: the wall spring (w0 = 1.6e4 rad/s) cannot stop it within its
+    // radius (v / w0 = 5.1 mm > 3.75 mm), and its centre goes through in one of the steps.
+    let s = run_quietly(&thrown_bean((0.1, 0.3), (80.0, 0.0), 2e-5));
+    assert_eq!(s.status, "blown_up");
+    let why = s.stop_reason.unwrap();
+    for part in [
+        "particle 0",
+        "went through the wall \"right_wall\"",
+        "tunnelling",
+        "dt",
+    ] {
+        assert!(why.contains(part), "{part}: {why}");
+    }
+    assert_eq!(
+        s.lost, 0,
+        "a bean through a wall is not a bean lost over an open boundary"
+    );
+}
+
+#[test]
+fn a_bean_thrown_over_the_top_is_removed_with_a_warning_and_the_run_goes_on() {
+    let scn = thrown_bean((0.1, 0.45), (1.0, 3.0), 5e-6);
+    let s = run_quietly(&scn);
+    assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
+    assert_eq!((s.lost, s.particles_final), (1, 0));
+    // The warning names the bean and where it went.
+    let mut sc = siloflow::driver::setup(&scn);
+    while sc.log.lost == 0 && sc.world.time < 0.3 {
+        sc.step();
+        sc.sweep_boundaries();
+    }
+    let (t, text) = sc.log.events.last().expect("a warning").clone();
+    assert!(text.starts_with(siloflow::driver::WARNING), "{text}");
+    assert!(text.contains("bean 0 left over the top"), "{text}");
+    // It left the footprint after flying over the wall's top (0.1 m across at 1 m/s).
+    assert!(t > 0.1 && t < 0.2, "t = {t}");
+}
+
+#[test]
+fn the_wall_contacts_find_a_crossing_in_the_step_it_happens() {
+    // A bean at 120 m/s (2.4 mm a step) into a vertical wall at x = 0: the wall spring cannot
+    // stop it within its radius (v / w0 = 7.6 mm); no crossing is reported before its centre
+    // passes the wall, and one is in that step.
+    let r = 0.00375;
+    let law_w = law(Damping::Restitution(0.9), 0.35);
+    let wall = Wall::new("wall", Vector::new(0.0, -0.1), Vector::new(0.0, 0.1));
+    let mut w = world(
+        &[disk(r, (-0.01, 0.0), (120.0, 0.0))],
+        vec![wall],
+        law_w,
+        ContactLaw {
+            kn: 5.6645e4,
+            ..law_w
+        },
+        (0.0, 0.0),
+        2e-5,
+        Integrator::VelocityVerlet,
+    );
+    let mut passed_at = None;
+    for step in 0..100 {
+        let before = w.particles.pos[0].x;
+        w.step();
+        let after = w.particles.pos[0].x;
+        if before < 0.0 && after > 0.0 {
+            passed_at = Some(step);
+        }
+        if w.crossing().is_some() {
+            assert_eq!(passed_at, Some(step), "reported in another step");
+            let c = w.crossing().unwrap();
+            assert_eq!((c.id, c.wall), (0, 0));
+            return;
+        }
+    }
+    panic!("the crossing was not found (centre passed at step {passed_at:?})");
+}
