@@ -1,0 +1,160 @@
+//! The demo scenes' claims, each asserted against its analytic value on the shipped file
+//! itself: `bounce.toml` (rebound speed ratio e, heights falling by e^2) and `incline.toml`
+//! (rolling at 5/7 g sin(theta); a bean with backspin skids for the time Coulomb friction takes
+//! to bring its contact point to rest, then rolls).
+
+use siloflow::driver;
+use siloflow::math::Real;
+use siloflow::scenario::Scenario;
+
+fn scene(file: &str) -> (Scenario, driver::Scene) {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
+    let scn = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let sc = driver::setup(&scn);
+    (scn, sc)
+}
+
+/// Least-squares slope of y against x.
+fn slope(pts: &[(Real, Real)]) -> Real {
+    let n = pts.len() as Real;
+    let mx = pts.iter().map(|p| p.0).sum::<Real>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<Real>() / n;
+    let sxy: Real = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: Real = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+#[test]
+fn bounce_rebounds_at_its_restitution_and_the_heights_fall_by_e_squared() {
+    let (scn, mut sc) = scene("bounce.toml");
+    let e = 0.5; // the file's restitution
+    let r = sc.world.particles.radius[0];
+    let (mut v_in, mut impacts, mut apexes) = (None, Vec::new(), Vec::new());
+    let mut last_vy = 0.0;
+    while sc.world.time < scn.duration {
+        sc.step();
+        let (y, vy) = (sc.world.particles.pos[0].y, sc.world.particles.vel[0].y);
+        if y < r && v_in.is_none() && vy < 0.0 {
+            v_in = Some(-vy);
+        }
+        if y >= r && vy > 0.0 {
+            if let Some(vi) = v_in.take() {
+                impacts.push((vi, vy));
+            }
+        }
+        if last_vy > 0.0 && vy <= 0.0 {
+            apexes.push(y - r);
+        }
+        last_vy = vy;
+    }
+    // The analytic e holds for the spring-dashpot alone: gravity during the 0.2 ms contact and
+    // the step (100 per contact) shift it by a few tenths of a per cent.
+    assert!(impacts.len() >= 3, "{impacts:?}");
+    for &(vi, vo) in &impacts[..3] {
+        let ratio = vo / vi;
+        assert!(
+            (ratio - e).abs() < 0.01 * e,
+            "rebound ratio {ratio}, e = {e}"
+        );
+    }
+    assert!(apexes.len() >= 2, "{apexes:?}");
+    let drop = 0.1 - r;
+    let first = apexes[0] / drop;
+    let second = apexes[1] / apexes[0];
+    for q in [first, second] {
+        assert!(
+            (q - e * e).abs() < 0.02 * e * e,
+            "height ratio {q}, e^2 = {}",
+            e * e
+        );
+    }
+}
+
+#[test]
+fn incline_rolls_at_five_sevenths_g_sin_theta_and_backspin_skids_then_rolls() {
+    let (scn, mut sc) = scene("incline.toml");
+    let slope_wall = &sc.world.walls.list[0];
+    let t = slope_wall.t;
+    let sin_t = -t.y;
+    let cos_t = t.x;
+    let g = -scn.gravity.y;
+    let mu = scn.pw.mu;
+    let a_roll = 5.0 / 7.0 * g * sin_t;
+    let r = sc.world.particles.radius[2];
+    let slip0 = sc.world.particles.omega[2] * r;
+    // Kinetic friction slows the contact point's slip at g (3.5 mu cos - sin) (I = 2/5 m r^2).
+    let slip_rate = g * (3.5 * mu * cos_t - sin_t);
+    let t_skid = slip0 / slip_rate;
+    // Per bean: (time, speed down the slope, slip speed of the contact point).
+    let mut track: Vec<Vec<(Real, Real, Real)>> = vec![Vec::new(); 3];
+    let mut closest: Real = Real::INFINITY;
+    while sc.world.time < scn.duration {
+        sc.step();
+        let p = &sc.world.particles;
+        for (k, tr) in track.iter_mut().enumerate() {
+            let i = p.id.iter().position(|&id| id as usize == k);
+            let i = i.expect("no bean left");
+            let u = p.vel[i].dot(&t);
+            tr.push((sc.world.time, u, u + p.omega[i] * p.radius[i]));
+        }
+        for i in 0..p.len() {
+            for j in 0..i {
+                closest = closest.min((p.pos[i] - p.pos[j]).norm() - p.radius[i] - p.radius[j]);
+            }
+        }
+    }
+    assert!(closest > 0.0, "the beans met: gap {closest} m");
+    let speed = |k: usize, from: Real, to: Real| -> Vec<(Real, Real)> {
+        track[k]
+            .iter()
+            .filter(|s| s.0 >= from && s.0 <= to)
+            .map(|s| (s.0, s.1))
+            .collect()
+    };
+    for (k, tr) in track.iter().enumerate().take(2) {
+        let a = slope(&speed(k, 0.05, scn.duration));
+        assert!(
+            (a - a_roll).abs() < 0.01 * a_roll,
+            "bean {k}: a = {a}, 5/7 g sin = {a_roll}"
+        );
+        let worst_slip = tr
+            .iter()
+            .filter(|s| s.0 > 0.05)
+            .map(|s| s.2.abs())
+            .fold(0.0, Real::max);
+        assert!(worst_slip < 1e-3, "bean {k} slips at {worst_slip} m/s");
+    }
+    // The backspun bean: its slip falls linearly at slip_rate to zero at t_skid, then it rolls.
+    let rolls_from = track[2]
+        .iter()
+        .find(|s| s.2 < 0.01 * slip0)
+        .map(|s| s.0)
+        .expect("it never rolls");
+    assert!(
+        (rolls_from - t_skid).abs() < 0.05 * t_skid,
+        "rolls from {rolls_from} s, Coulomb friction predicts {t_skid} s"
+    );
+    let slipping: Vec<(Real, Real)> = track[2]
+        .iter()
+        .filter(|s| s.0 > 0.1 * t_skid && s.0 < 0.9 * t_skid)
+        .map(|s| (s.0, s.2))
+        .collect();
+    let rate = -slope(&slipping);
+    assert!(
+        (rate - slip_rate).abs() < 0.02 * slip_rate,
+        "slip falls at {rate} m/s^2, predicted {slip_rate}"
+    );
+    let skid_accel = slope(&speed(2, 0.1 * t_skid, 0.9 * t_skid));
+    let predicted = g * (sin_t - mu * cos_t);
+    assert!(
+        (skid_accel - predicted).abs() < 0.05 * predicted.abs().max(0.1),
+        "skidding a = {skid_accel}, predicted {predicted}"
+    );
+    let a = slope(&speed(2, t_skid + 0.05, scn.duration));
+    assert!(
+        (a - a_roll).abs() < 0.01 * a_roll,
+        "bean 2 rolls at {a}, 5/7 g sin = {a_roll}"
+    );
+}

@@ -1,0 +1,193 @@
+//! Every file in `scenarios/` runs as it is, read from the file itself, long enough to meet the
+//! walls it will meet, and stops on no guard:
+//! - a fill (inflow) until its first beans have fallen to the bottom, rebounded and risen back
+//!   to the top of the silo (where beans that bounce out over the top leave through the open
+//!   boundary, with a warning, and the run goes on);
+//! - a discharge through its gate opening, until beans have gone through the outlet;
+//! - a demo without a silo for its whole duration (their claims: `tests/demos.rs`).
+//!
+//! One test per file (named after it), on one thread each so that the harness's two test
+//! threads keep the two cores busy; a further test checks that no file lacks its test.
+
+use siloflow::driver::{self, RunOptions, StartFrom};
+use siloflow::math::Real;
+use siloflow::scenario::{FillMethod, Scenario};
+use siloflow::summary::Summary;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// Simulated time after the gate opens in a discharge (s): beans are through the outlet well
+/// before (the first leave within ~0.05 s).
+const DISCHARGE_WINDOW_S: Real = 0.25;
+
+fn path(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file)
+}
+
+/// What a scene meets, and for how long it must run to meet it (s after t = 0).
+enum Kind {
+    /// Beans poured in at the top: their fall to the outlet plane and back up.
+    Fill,
+    /// A silo whose gate opens at t = 0.
+    Discharge,
+    /// No silo: its whole duration.
+    Demo,
+}
+
+fn kind(scn: &Scenario) -> Kind {
+    let inflow = matches!(
+        scn.fill.as_ref().map(|f| &f.method),
+        Some(FillMethod::Inflow { .. })
+    );
+    match (&scn.silo, inflow) {
+        (None, _) => Kind::Demo,
+        (Some(_), true) => Kind::Fill,
+        (Some(_), false) => Kind::Discharge,
+    }
+}
+
+/// The fall of the first beans from the top of the inlet band (half the largest diameter below
+/// the top of the silo, entering at the inlet speed) to the outlet plane (s); rising back to the
+/// top takes as long for a bean that rebounds elastically.
+fn fall_time(scn: &Scenario) -> Real {
+    let silo = scn.silo.as_ref().expect("a fill has a silo");
+    let fill = scn.fill.as_ref().expect("a fill");
+    let dmax = fill.classes.iter().map(|c| c.diameter).fold(0.0, Real::max);
+    let v0 = match fill.method {
+        FillMethod::Inflow {
+            inlet_speed_m_s, ..
+        } => inlet_speed_m_s,
+        _ => 0.0,
+    };
+    let (h, g) = (silo.height - 0.5 * dmax, -scn.gravity.y);
+    ((v0 * v0 + 2.0 * g * h).sqrt() - v0) / g
+}
+
+/// Runs the scene for `duration` s after t = 0 on one thread, without a recording.
+fn run(scn: &Scenario, duration: Real) -> Summary {
+    let (tx, rx) = crossbeam_channel::unbounded();
+    drop(rx);
+    let stop = AtomicBool::new(false);
+    let opts = RunOptions {
+        duration: Some(duration),
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    driver::run(scn, &opts, &StartFrom::default(), &tx).expect("the run starts")
+}
+
+fn runs_to_its_walls(file: &str) {
+    let scn = Scenario::from_path(&path(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let rep = siloflow::check::check(&scn);
+    assert!(
+        rep.is_stable(),
+        "{file}: `siloflow run` refuses it as unstable:\n{rep}"
+    );
+    let (window, what) = match kind(&scn) {
+        Kind::Fill => (
+            3.0 * fall_time(&scn),
+            "fill: fall, rebound, back at the top",
+        ),
+        Kind::Discharge => (
+            DISCHARGE_WINDOW_S.min(scn.duration),
+            "discharge through the opened gate",
+        ),
+        Kind::Demo => (scn.duration, "demo: its whole duration"),
+    };
+    let t0 = std::time::Instant::now();
+    let s = run(&scn, window);
+    eprintln!(
+        "{file}: {what}, {window:.3} s simulated after t = 0 (+{:.2} s settling) in {:.1} s wall; {} lost over an open boundary",
+        s.settle_time_s,
+        t0.elapsed().as_secs_f64(),
+        s.lost
+    );
+    assert_eq!(
+        s.status,
+        "completed",
+        "{file}: stopped at t = {} s: {}",
+        s.sim_time_s,
+        s.stop_reason.clone().unwrap_or_default()
+    );
+    assert!(
+        s.sim_time_s >= window - 2.0 * scn.dt,
+        "{file}: ran {} s",
+        s.sim_time_s
+    );
+    match kind(&scn) {
+        Kind::Fill => {
+            // The first beans reached the bottom: the hopper walls carried them.
+            let p = s.bottom_wall_mean_normal_pressure_pa.unwrap_or(0.0);
+            assert!(
+                s.inserted > 0 && p > 0.0,
+                "{file}: inserted {}, bottom pressure {p} Pa",
+                s.inserted
+            );
+        }
+        Kind::Discharge => {
+            assert!(
+                s.discharged > 0,
+                "{file}: no bean went through the outlet in {window} s"
+            );
+        }
+        Kind::Demo => {}
+    }
+}
+
+/// One test per shipped file: `scene_tests! { test_name: "file.toml", ... }`, and the list of
+/// files the tests cover.
+macro_rules! scene_tests {
+    ($($name:ident: $file:literal),* $(,)?) => {
+        $(
+            #[test]
+            fn $name() {
+                runs_to_its_walls($file);
+            }
+        )*
+        const TESTED: &[&str] = &[$($file),*];
+    };
+}
+
+scene_tests! {
+    arching_a15_d004: "arching_a15_d004.toml",
+    bench_reference: "bench_reference.toml",
+    bounce: "bounce.toml",
+    default: "default.toml",
+    discharge_constant_a30: "discharge_constant_a30.toml",
+    discharge_constant_a45: "discharge_constant_a45.toml",
+    discharge_varied_a15: "discharge_varied_a15.toml",
+    discharge_varied_a30: "discharge_varied_a30.toml",
+    discharge_varied_a45: "discharge_varied_a45.toml",
+    discharge_varied_a60: "discharge_varied_a60.toml",
+    fill_q172_a15: "fill_q172_a15.toml",
+    fill_q172_a45: "fill_q172_a45.toml",
+    fill_q172_a60: "fill_q172_a60.toml",
+    fill_q32_a15: "fill_q32_a15.toml",
+    fill_q32_a45: "fill_q32_a45.toml",
+    fill_q32_a60: "fill_q32_a60.toml",
+    incline: "incline.toml",
+    paper_literal_damping: "paper_literal_damping.toml",
+    zigzag_a30: "zigzag_a30.toml",
+}
+
+#[test]
+fn every_shipped_scenario_has_its_run_test() {
+    let mut files: Vec<String> = std::fs::read_dir(path(""))
+        .expect("scenarios/")
+        .map(|e| {
+            e.expect("an entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .filter(|f| f.ends_with(".toml"))
+        .collect();
+    files.sort();
+    let mut tested: Vec<String> = TESTED.iter().map(|s| s.to_string()).collect();
+    tested.sort();
+    assert_eq!(files, tested, "add the new scenario to scene_tests! above");
+}
