@@ -1,35 +1,29 @@
-//! siloflow: a discrete-element simulator of granular flow in silos (2-D now, 3-D from the
-//! same source later), after the paper in `shared/seeds` (its eq. 1-26 and Table 1).
+//! siloflow: a discrete-element simulator of granular flow in silos, after the paper in
+//! `shared/seeds` (its eq. 1-26 and Table 1). One source builds the 2-D and the 3-D engine
+//! (the crates `siloflow2d` and `siloflow3d`, the second with `cfg(dim3)`); the `siloflow`
+//! binary picks one from a scenario's `dimension`.
 //!
-//! The engine ([`world`] and the modules it uses) knows nothing of Rerun; the recorder thread
-//! (feature `rerun`) is the only part that does.
+//! Layers, from the bottom (docs/architecture.md shows the data flow):
+//! - [`math`]: dimension aliases (rapier/parry style), SIMD lanes, a seeded generator;
+//! - [`parallel`]: the thread team whose threads live across steps, and the balance of its cuts;
+//! - [`contact`]: the contact law (normal, tangential, damping sub-models), written once;
+//! - [`pairs`]: the neighbour list and the pair kernel; [`walls`]: wall shapes and contacts;
+//! - [`integrate`]: the time integrators; [`engine`]: the world and its step;
+//! - [`config`]: scenario files; [`scene`]: a scene built from one, its processes, run loop
+//!   and guard; [`measure`]: pressure, arches, flow rate; [`io`]: snapshots, summaries and the
+//!   recorder (the only part that knows Rerun, feature `rerun`);
+//! - [`app`]: the command line, the benchmarks and the validation studies.
 #![warn(missing_docs)]
 
-pub mod arch;
-pub mod balance;
-pub mod bench;
-pub mod boundary;
-pub mod check;
-pub mod cli;
+pub mod app;
+pub mod config;
 pub mod contact;
-pub mod driver;
-pub mod fill;
-pub mod grid;
-pub mod inflow;
-pub mod integrator;
+pub mod engine;
+pub mod integrate;
+pub mod io;
 pub mod math;
-pub mod pair_kernel;
+pub mod measure;
+pub mod pairs;
 pub mod parallel;
-pub mod particles;
-pub mod placement;
-pub mod pressure;
-#[cfg(feature = "rerun")]
-pub mod recorder;
-pub mod scenario;
-pub mod silo;
-pub mod snapshot;
-pub mod strata;
-pub mod summary;
-pub mod validate;
+pub mod scene;
 pub mod walls;
-pub mod world;

@@ -1,5 +1,10 @@
-//! The `siloflow` binary: a thin wrapper over [`siloflow::cli::main`].
+//! The `siloflow` binary: runs the command line of the engine a scenario's `dimension` names
+//! (2-D by default), both built from the one source in `src/`.
 
 fn main() {
-    std::process::exit(siloflow::cli::main());
+    let code = match siloflow2d::app::cli::dimension_of_args() {
+        3 => siloflow3d::app::main(),
+        _ => siloflow2d::app::main(),
+    };
+    std::process::exit(code);
 }

@@ -2,12 +2,14 @@
 //! touching one side only is not an arch; a free-flowing discharge reports none; an arch that
 //! collapses is reported broken.
 
-use siloflow::arch::{find_chain, ArchChange, ArchDetector, ArchSettings, Outlet};
-use siloflow::driver;
+extern crate siloflow2d as siloflow;
+
+use siloflow::config::silo::{AngleFrom, Silo};
+use siloflow::config::Scenario;
+use siloflow::engine::particles::{MassModel, ParticleInit, Particles};
 use siloflow::math::{Real, Vector};
-use siloflow::particles::{MassModel, ParticleInit, Particles};
-use siloflow::scenario::Scenario;
-use siloflow::silo::{AngleFrom, Silo};
+use siloflow::measure::arch::{find_chain, ArchChange, ArchDetector, ArchSettings, Outlet};
+use siloflow::scene;
 
 const R: Real = 0.005;
 
@@ -149,7 +151,7 @@ damping = { restitution = 0.5 }
 damping = { restitution = 0.5 }
 "#;
     let scn = Scenario::from_str(src, "flow").unwrap();
-    let mut sc = driver::setup(&scn);
+    let mut sc = scene::setup(&scn);
     let frame_every = (1.0 / (100.0 * scn.dt)) as u64;
     let mut frames = 0;
     while sc.world.time < 0.4 {

@@ -3,16 +3,18 @@
 //! (rolling at 5/7 g sin(theta); a bean with backspin skids for the time Coulomb friction takes
 //! to bring its contact point to rest, then rolls).
 
-use siloflow::driver;
-use siloflow::math::Real;
-use siloflow::scenario::Scenario;
+extern crate siloflow2d as siloflow;
 
-fn scene(file: &str) -> (Scenario, driver::Scene) {
+use siloflow::config::Scenario;
+use siloflow::math::Real;
+use siloflow::scene;
+
+fn scene(file: &str) -> (Scenario, scene::Scene) {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(file);
     let scn = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
-    let sc = driver::setup(&scn);
+    let sc = scene::setup(&scn);
     (scn, sc)
 }
 
@@ -76,7 +78,7 @@ fn bounce_rebounds_at_its_restitution_and_the_heights_fall_by_e_squared() {
 fn incline_rolls_at_five_sevenths_g_sin_theta_and_backspin_skids_then_rolls() {
     let (scn, mut sc) = scene("incline.toml");
     let slope_wall = &sc.world.walls.list[0];
-    let t = slope_wall.t;
+    let t = slope_wall.direction();
     let sin_t = -t.y;
     let cos_t = t.x;
     let g = -scn.gravity.y;

@@ -1,10 +1,12 @@
 //! Engine properties: the grid finds exactly the brute-force pairs; results are bitwise the
 //! same on 1 and 2 threads; contact history survives rebuilds and compaction.
 
-use siloflow::driver;
-use siloflow::grid::{brute_force_pairs, NeighbourList};
-use siloflow::scenario::Scenario;
-use siloflow::world::World;
+extern crate siloflow2d as siloflow;
+
+use siloflow::config::Scenario;
+use siloflow::engine::World;
+use siloflow::pairs::grid::{brute_force_pairs, NeighbourList};
+use siloflow::scene;
 
 const SCENE: &str = r#"
 [time]
@@ -31,7 +33,7 @@ damping = { restitution = 0.5 }
 
 fn settled_world(steps: usize, threads: usize) -> World {
     let scn = Scenario::from_str(SCENE, "engine").unwrap();
-    let mut scene = driver::setup(&scn);
+    let mut scene = scene::setup(&scn);
     // 600 beans: below the size at which the step goes parallel by default; these tests are
     // about the team's results, so it always shares the loops here.
     scene.world.parallel_min_particles = 0;
@@ -110,16 +112,17 @@ fn spatial_sort_keeps_every_particle_and_spring() {
     let mut w = settled_world(15000, 1);
     let p = &w.particles;
     let n = p.len();
-    let by_id = |p: &siloflow::particles::Particles, id: u32, slot_of: &dyn Fn(u32) -> usize| {
-        let s = slot_of(id);
-        (
-            p.pos[s],
-            p.vel[s],
-            p.omega[s],
-            p.radius[s],
-            p.wall_springs[s],
-        )
-    };
+    let by_id =
+        |p: &siloflow::engine::particles::Particles, id: u32, slot_of: &dyn Fn(u32) -> usize| {
+            let s = slot_of(id);
+            (
+                p.pos[s],
+                p.vel[s],
+                p.omega[s],
+                p.radius[s],
+                p.wall_springs[s],
+            )
+        };
     let ids = p.id.clone();
     let before: Vec<_> = ids
         .iter()
@@ -153,7 +156,7 @@ fn spatial_sort_keeps_every_particle_and_spring() {
     let shuffle: Vec<u32> = (0..n as u64)
         .map(|k| ((k * 7919) % n as u64) as u32)
         .collect();
-    let mut spare = siloflow::particles::Particles::default();
+    let mut spare = siloflow::engine::particles::Particles::default();
     w.particles.permute(&shuffle, &mut spare);
     let spread = |w: &World| {
         (0..w.nl.len())
@@ -190,7 +193,7 @@ fn settled_pile_is_static_and_supported() {
         "engine",
     )
     .unwrap();
-    let mut w = driver::setup(&scn).world; // no processes: the gate stays closed, settling damping on
+    let mut w = scene::setup(&scn).world; // no processes: the gate stays closed, settling damping on
     w.record_wall_forces = true;
     let steps = (0.6 / w.dt) as usize;
     for _ in 0..steps {
@@ -300,7 +303,7 @@ fn permute_on_a_team_moves_every_field_like_a_plain_gather() {
         wall_springs
     );
     let team = siloflow::parallel::Team::new(2);
-    let mut spare = siloflow::particles::Particles::default();
+    let mut spare = siloflow::engine::particles::Particles::default();
     for round in 0..2 {
         // Twice: the second time the spare buffers are the first call's.
         let mut got = w.particles.clone();

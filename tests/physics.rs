@@ -2,11 +2,13 @@
 //! time, momentum conservation, an incline (roll below the slip angle, slide above), and the
 //! integrators' stability claims.
 
+extern crate siloflow2d as siloflow;
+
 mod common;
 use common::*;
 use siloflow::contact::damping::{contact_time, damping_ratio};
 use siloflow::contact::Damping;
-use siloflow::integrator::Integrator;
+use siloflow::integrate::Integrator;
 use siloflow::math::{Real, Vector, PI};
 use siloflow::walls::Wall;
 
@@ -70,7 +72,7 @@ fn head_on(
     let mut t_start = None;
     let mut t_end = None;
     let gap =
-        |w: &siloflow::world::World| (w.particles.pos[1] - w.particles.pos[0]).norm() - (r1 + r2);
+        |w: &siloflow::engine::World| (w.particles.pos[1] - w.particles.pos[0]).norm() - (r1 + r2);
     let mut g_prev = gap(&w);
     for _ in 0..(10.0 * steps_per_tc) as usize {
         let t_prev = w.time;

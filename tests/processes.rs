@@ -1,9 +1,11 @@
 //! The paper's processes: filling at a volume rate, varied and constant mass-flow discharge,
 //! strata, wall pressure on segments, and saved states that resume bitwise.
 
-use siloflow::driver::{self, SavedState, Scene};
+extern crate siloflow2d as siloflow;
+
+use siloflow::config::Scenario;
 use siloflow::math::{Real, Vector};
-use siloflow::scenario::Scenario;
+use siloflow::scene::{self, SavedState, Scene};
 
 const SILO: &str = r#"
 [time]
@@ -26,7 +28,7 @@ damping = { restitution = 0.5 }
 
 fn scene(extra: &str) -> (Scenario, Scene) {
     let scn = Scenario::from_str(&format!("{SILO}\n{extra}"), "t").unwrap();
-    let s = driver::setup(&scn);
+    let s = scene::setup(&scn);
     (scn, s)
 }
 
@@ -166,8 +168,9 @@ fn segment_forces_add_up_to_the_wall_force_and_carry_the_weight() {
     let mut walls_loaded = 0;
     for (k, wf) in frame.iter().enumerate() {
         let wall = &w.walls.list[pr.walls[k]];
-        let seg_len = wall.len / 10.0;
-        let n = Vector::new(-wall.t.y, wall.t.x);
+        let seg_len = wall.extent() / 10.0;
+        let t = wall.direction();
+        let n = Vector::new(-t.y, t.x);
         let normal: Real = wf
             .normal_pa
             .iter()
@@ -193,10 +196,10 @@ fn segment_forces_add_up_to_the_wall_force_and_carry_the_weight() {
             direct.dot(&n)
         );
         assert!(
-            (direct.dot(&wall.t) - shear).abs() < tol,
+            (direct.dot(&t) - shear).abs() < tol,
             "{}: shear {shear} vs {}",
             wall.name,
-            direct.dot(&wall.t)
+            direct.dot(&t)
         );
         if normal > 0.0 {
             walls_loaded += 1;
@@ -235,7 +238,7 @@ fn resumed_run_continues_bitwise() {
     for _ in 0..n2 {
         a.step();
     }
-    let mut b = driver::setup(&scn);
+    let mut b = scene::setup(&scn);
     b.load_state(SavedState::read(&path).unwrap()).unwrap();
     for _ in 0..n2 {
         b.step();
@@ -265,8 +268,8 @@ fn resumed_run_continues_bitwise() {
 /// Counts the steps it is called around; never quiet (it must see every step).
 struct EveryStep(std::sync::Arc<std::sync::atomic::AtomicUsize>);
 
-impl driver::Process for EveryStep {
-    fn before_step(&mut self, _w: &mut siloflow::world::World, _log: &mut driver::RunLog) {
+impl scene::Process for EveryStep {
+    fn before_step(&mut self, _w: &mut siloflow::engine::World, _log: &mut scene::RunLog) {
         self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     }
 }
@@ -394,9 +397,9 @@ fn a_state_whose_beans_overlap_the_walls_is_refused_by_check_and_run() {
         .0
     };
     // The pile starts a scene of the same walls (a state fill with other processes).
-    driver::check_start(&from_state(2.0)).expect("the pile fits its own walls");
+    scene::check_start(&from_state(2.0)).expect("the pile fits its own walls");
     let scn = from_state(0.05);
-    let e = driver::check_start(&scn).expect_err("the shelf cuts the pile");
+    let e = scene::check_start(&scn).expect_err("the shelf cuts the pile");
     for part in [
         "particle",
         "wall \"shelf\"",
@@ -408,14 +411,14 @@ fn a_state_whose_beans_overlap_the_walls_is_refused_by_check_and_run() {
     }
     let (tx, _rx) = crossbeam_channel::unbounded();
     let stop = std::sync::atomic::AtomicBool::new(false);
-    let opts = driver::RunOptions {
+    let opts = scene::RunOptions {
         duration: Some(0.01),
         threads: 1,
         stop: &stop,
         progress: false,
         max_overlap_ratio: 0.5,
     };
-    let run = driver::run(&scn, &opts, &driver::StartFrom::default(), &tx);
+    let run = scene::run(&scn, &opts, &scene::StartFrom::default(), &tx);
     assert_eq!(run.err(), Some(e));
     let _ = std::fs::remove_file(&path);
 }

@@ -7,6 +7,8 @@
 //! it skips the read-back with a message; under CI (env CI set) its absence fails the test.
 #![cfg(feature = "rerun")]
 
+extern crate siloflow2d as siloflow;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

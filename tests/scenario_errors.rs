@@ -1,6 +1,8 @@
 //! Strict scenario parsing: each mistake names its key and line, and says what to do.
 
-use siloflow::scenario::Scenario;
+extern crate siloflow2d as siloflow;
+
+use siloflow::config::Scenario;
 
 const GOOD: &str = r#"
 [time]
@@ -28,7 +30,7 @@ damping = { restitution = 0.5 }
 damping = { restitution = 0.5 }
 "#;
 
-fn err(src: &str) -> siloflow::scenario::ScenarioError {
+fn err(src: &str) -> siloflow::config::ScenarioError {
     Scenario::from_str(src, "t").expect_err("should be refused")
 }
 
@@ -73,7 +75,7 @@ fn dt_auto_meets_the_accuracy_target_and_the_stability_limit() {
         "t",
     )
     .unwrap();
-    let rep = siloflow::check::check(&s);
+    let rep = siloflow::config::check::check(&s);
     assert!(rep.is_stable());
     assert!((s.dt - (rep.min_contact_time / 50.0).min(0.5 * rep.stable_dt.unwrap())).abs() < 1e-18);
     assert!(rep.min_contact_time / s.dt >= 50.0 - 1e-9);
@@ -176,7 +178,7 @@ fn shipped_scenarios_parse_and_are_stable() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
             let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            let rep = siloflow::check::check(&s);
+            let rep = siloflow::config::check::check(&s);
             assert!(rep.is_stable(), "{}:\n{rep}", p.display());
             seen += 1;
         }

@@ -9,10 +9,12 @@
 //! One test per file (named after it), on one thread each so that the harness's two test
 //! threads keep the two cores busy; a further test checks that no file lacks its test.
 
-use siloflow::driver::{self, RunOptions, StartFrom};
+extern crate siloflow2d as siloflow;
+
+use siloflow::config::{FillMethod, Scenario};
+use siloflow::io::summary::Summary;
 use siloflow::math::Real;
-use siloflow::scenario::{FillMethod, Scenario};
-use siloflow::summary::Summary;
+use siloflow::scene::{self, RunOptions, StartFrom};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -77,12 +79,12 @@ fn run(scn: &Scenario, duration: Real) -> Summary {
         progress: false,
         max_overlap_ratio: 0.5,
     };
-    driver::run(scn, &opts, &StartFrom::default(), &tx).expect("the run starts")
+    scene::run(scn, &opts, &StartFrom::default(), &tx).expect("the run starts")
 }
 
 fn runs_to_its_walls(file: &str) {
     let scn = Scenario::from_path(&path(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
-    let rep = siloflow::check::check(&scn);
+    let rep = siloflow::config::check::check(&scn);
     assert!(
         rep.is_stable(),
         "{file}: `siloflow run` refuses it as unstable:\n{rep}"

@@ -2,13 +2,15 @@
 //! impacts, mixed sizes and long undamped runs. (The slow sweeps live in the work-precision
 //! benchmark, `siloflow bench`.)
 
+extern crate siloflow2d as siloflow;
+
 mod common;
 use common::*;
 use siloflow::contact::damping::{damping_ratio, zeta_from_restitution};
 use siloflow::contact::{ContactLaw, Damping};
-use siloflow::grid::{brute_force_pairs, NeighbourList};
-use siloflow::integrator::{Integrator, Stability};
+use siloflow::integrate::{Integrator, Stability};
 use siloflow::math::{Real, Vector, PI};
+use siloflow::pairs::grid::{brute_force_pairs, NeighbourList};
 use siloflow::walls::Wall;
 
 fn mass(r: Real) -> Real {
@@ -99,7 +101,7 @@ fn fast_impacts_are_resolved_or_stopped_by_the_guard() {
             w.step();
             worst = worst.max(w.max_overlap_ratio());
         }
-        let tripped = siloflow::driver::guard(&w, 0.5, worst).is_some();
+        let tripped = siloflow::scene::guard(&w, 0.5, worst).is_some();
         assert_eq!(!tripped, allowed, "v = {v}: worst overlap {worst}");
         if allowed {
             let e = w.particles.vel[0].y / v;
@@ -111,13 +113,13 @@ fn fast_impacts_are_resolved_or_stopped_by_the_guard() {
 #[test]
 fn mixed_tiny_and_large_particles_are_paired_correctly() {
     let mut inits = Vec::new();
-    let mut rng = siloflow::fill::Rng::new(9);
+    let mut rng = siloflow::math::rng::Rng::new(9);
     while inits.len() < 300 {
         let r = if inits.len() % 10 == 0 { 0.01 } else { 0.0005 };
         let p = Vector::new(0.3 * rng.uniform(), 0.3 * rng.uniform());
         if inits
             .iter()
-            .all(|q: &siloflow::particles::ParticleInit| (q.pos - p).norm() > q.radius + r)
+            .all(|q: &siloflow::engine::particles::ParticleInit| (q.pos - p).norm() > q.radius + r)
         {
             inits.push(disk(r, (p.x, p.y), (0.0, 0.0)));
         }
@@ -169,7 +171,7 @@ fn long_undamped_run_keeps_its_energy() {
         2e-6,
         Integrator::VelocityVerlet,
     );
-    let energy = |w: &siloflow::world::World| {
+    let energy = |w: &siloflow::engine::World| {
         w.particles.kinetic_energy() + w.potential_energy() + w.elastic_energy()
     };
     let e0 = energy(&w);
@@ -212,18 +214,18 @@ damping = {{ gamma_per_s = 139.62 }}
         )
     };
     let run = |dt: Real| {
-        let scn = siloflow::scenario::Scenario::from_str(&pile(dt), "pile").unwrap();
-        let stable = siloflow::check::check(&scn).stable_dt.unwrap();
+        let scn = siloflow::config::Scenario::from_str(&pile(dt), "pile").unwrap();
+        let stable = siloflow::config::check::check(&scn).stable_dt.unwrap();
         let (tx, rx) = crossbeam_channel::unbounded();
         let stop = std::sync::atomic::AtomicBool::new(false);
-        let opts = siloflow::driver::RunOptions {
+        let opts = siloflow::scene::RunOptions {
             duration: None,
             threads: 1,
             stop: &stop,
             progress: false,
             max_overlap_ratio: 0.5,
         };
-        let s = siloflow::driver::run(&scn, &opts, &Default::default(), &tx).unwrap();
+        let s = siloflow::scene::run(&scn, &opts, &Default::default(), &tx).unwrap();
         drop(rx);
         (s.status, s.stop_reason, stable)
     };
@@ -236,7 +238,7 @@ damping = {{ gamma_per_s = 139.62 }}
 }
 
 /// A small open silo holding one bean with the given velocity (m/s), at the time step `dt_s`.
-fn thrown_bean(pos: (f64, f64), vel: (f64, f64), dt_s: f64) -> siloflow::scenario::Scenario {
+fn thrown_bean(pos: (f64, f64), vel: (f64, f64), dt_s: f64) -> siloflow::config::Scenario {
     let src = format!(
         r#"
 [time]
@@ -260,20 +262,20 @@ velocity_m_s = [{}, {}]
 "#,
         pos.0, pos.1, vel.0, vel.1
     );
-    siloflow::scenario::Scenario::from_str(&src, "thrown").unwrap()
+    siloflow::config::Scenario::from_str(&src, "thrown").unwrap()
 }
 
-fn run_quietly(scn: &siloflow::scenario::Scenario) -> siloflow::summary::Summary {
+fn run_quietly(scn: &siloflow::config::Scenario) -> siloflow::io::summary::Summary {
     let (tx, _rx) = crossbeam_channel::unbounded();
     let stop = std::sync::atomic::AtomicBool::new(false);
-    let opts = siloflow::driver::RunOptions {
+    let opts = siloflow::scene::RunOptions {
         duration: None,
         threads: 1,
         stop: &stop,
         progress: false,
         max_overlap_ratio: 0.5,
     };
-    siloflow::driver::run(scn, &opts, &siloflow::driver::StartFrom::default(), &tx).unwrap()
+    siloflow::scene::run(scn, &opts, &siloflow::scene::StartFrom::default(), &tx).unwrap()
 }
 
 #[test]
@@ -304,13 +306,13 @@ fn a_bean_thrown_over_the_top_is_removed_with_a_warning_and_the_run_goes_on() {
     assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
     assert_eq!((s.lost, s.particles_final), (1, 0));
     // The warning names the bean and where it went.
-    let mut sc = siloflow::driver::setup(&scn);
+    let mut sc = siloflow::scene::setup(&scn);
     while sc.log.lost == 0 && sc.world.time < 0.3 {
         sc.step();
         sc.sweep_boundaries();
     }
     let (t, text) = sc.log.events.last().expect("a warning").clone();
-    assert!(text.starts_with(siloflow::driver::WARNING), "{text}");
+    assert!(text.starts_with(siloflow::scene::WARNING), "{text}");
     assert!(text.contains("bean 0 left over the top"), "{text}");
     // It left the footprint after flying over the wall's top (0.1 m across at 1 m/s).
     assert!(t > 0.1 && t < 0.2, "t = {t}");

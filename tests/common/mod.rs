@@ -2,11 +2,11 @@
 #![allow(dead_code)]
 
 use siloflow::contact::{ContactLaw, Damping};
-use siloflow::integrator::Integrator;
+use siloflow::engine::particles::{MassModel, ParticleInit, Particles};
+use siloflow::engine::World;
+use siloflow::integrate::Integrator;
 use siloflow::math::{Real, Vector};
-use siloflow::particles::{MassModel, ParticleInit, Particles};
 use siloflow::walls::{Wall, Walls};
-use siloflow::world::World;
 
 /// Table 1's particle-particle column with a chosen damping.
 pub fn law(damping: Damping, mu: Real) -> ContactLaw {

@@ -1,0 +1,620 @@
+//! `siloflow bench`: the work-precision benchmark and the validation runs.
+//!
+//! Work-precision: for each integrator and a ladder of time steps (t_c/dt from 10 to 400 on the
+//! shortest contact), standard scenes are run and their error measured against a reference:
+//! analytic where there is one (restitution and contact time of a head-on collision, the rolling
+//! acceleration on an incline), otherwise a run at the finest step / 8, averaged over seeds (the
+//! discharge rate and the mean wall-segment pressure of a small silo). The run time of each case
+//! is reported with it. Results go to `work-precision.csv` and `work-precision.md`.
+
+use crate::config::Scenario;
+use crate::contact::damping::contact_time;
+use crate::contact::{ContactLaw, Damping};
+use crate::engine::particles::{MassModel, ParticleInit, Particles};
+use crate::engine::World;
+use crate::integrate::Integrator;
+use crate::math::{Real, Vector, PI};
+use crate::scene;
+use crate::walls::{Wall, Walls};
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// One measured case.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// Integrator name.
+    pub integrator: &'static str,
+    /// Scene and quantity.
+    pub case: &'static str,
+    /// Time steps per shortest contact time.
+    pub steps_per_tc: Real,
+    /// Time step (s).
+    pub dt: Real,
+    /// Measured value.
+    pub value: Real,
+    /// Reference value.
+    pub reference: Real,
+    /// Relative error |value - reference| / |reference| (NaN if it blew up).
+    pub rel_error: Real,
+    /// Wall-clock time of the case (s).
+    pub run_time_s: Real,
+}
+
+fn table1(damping: Damping, mu: Real) -> (ContactLaw, ContactLaw) {
+    (
+        ContactLaw {
+            kn: 2.8322e4,
+            ks: 2.5740e4,
+            mu,
+            damping,
+        },
+        ContactLaw {
+            kn: 5.6645e4,
+            ks: 4.5314e4,
+            mu,
+            damping,
+        },
+    )
+}
+
+fn small_world(
+    inits: &[ParticleInit],
+    walls: Vec<Wall>,
+    pp: ContactLaw,
+    pw: ContactLaw,
+    g: Vector,
+    dt: Real,
+    integ: Integrator,
+) -> World {
+    let mut p = Particles::default();
+    for i in inits {
+        p.push(i, 1033.0, MassModel::Sphere);
+    }
+    let mut w = Walls::default();
+    for wall in walls {
+        w.push(wall);
+    }
+    let mut world = World::new(p, w, pp, pw, g, dt, integ, 0.001);
+    world.set_threads(1);
+    world
+}
+
+fn disk(r: Real, x: Vector, v: Vector, omega: Real) -> ParticleInit {
+    ParticleInit {
+        radius: r,
+        pos: x,
+        vel: v,
+        omega,
+        class: 0,
+    }
+}
+
+/// Head-on collision of a 6 mm and a 7.5 mm bean at e = 0.5: (restitution, contact time) measured,
+/// or None if it blew up.
+pub fn collision(integ: Integrator, steps_per_tc: Real) -> (Option<(Real, Real)>, Real, Real) {
+    collision_with(integ, steps_per_tc, Damping::Restitution(0.5))
+}
+
+/// Head-on collision of a 6 mm and a 7.5 mm bean with the given damping; returns the measured
+/// (restitution, contact time) or None, the analytic contact time and the dt used.
+pub fn collision_with(
+    integ: Integrator,
+    steps_per_tc: Real,
+    damping: Damping,
+) -> (Option<(Real, Real)>, Real, Real) {
+    let (r1, r2) = (0.003, 0.00375);
+    let (law, _) = table1(damping, 0.0);
+    let m = |r: Real| 4.0 / 3.0 * PI * r.powi(3) * 1033.0;
+    let me = m(r1) * m(r2) / (m(r1) + m(r2));
+    let tc = contact_time(law.kn, law.eta(me), me);
+    let dt = tc / steps_per_tc;
+    let v0 = 0.5;
+    let mut w = small_world(
+        &[
+            disk(r1, Vector::new(0.0, 0.0), Vector::new(v0, 0.0), 0.0),
+            disk(
+                r2,
+                Vector::new(r1 + r2 + 1e-9, 0.0),
+                Vector::new(-v0, 0.0),
+                0.0,
+            ),
+        ],
+        vec![],
+        law,
+        law,
+        Vector::zeros(),
+        dt,
+        integ,
+    );
+    // Contact start and end: zero crossings of the gap, linearly interpolated within a step.
+    let (mut t0, mut t1) = (None, None);
+    let gap = |w: &World| (w.particles.pos[1] - w.particles.pos[0]).norm() - (r1 + r2);
+    let mut g_prev = gap(&w);
+    for _ in 0..(20.0 * steps_per_tc) as usize {
+        let t_prev = w.time;
+        w.step();
+        if !w.particles.vel[0].x.is_finite() {
+            return (None, tc, dt);
+        }
+        let g = gap(&w);
+        let cross = t_prev + dt * g_prev / (g_prev - g);
+        if g < 0.0 && g_prev >= 0.0 && t0.is_none() {
+            t0 = Some(cross);
+        }
+        if g >= 0.0 && g_prev < 0.0 && t0.is_some() {
+            t1 = Some(cross);
+            break;
+        }
+        g_prev = g;
+    }
+    let p = &w.particles;
+    let e = (p.vel[1] - p.vel[0]).x / (2.0 * v0);
+    match (t0, t1) {
+        (Some(a), Some(b)) if e.is_finite() && e.abs() < 10.0 => (Some((e, b - a)), tc, dt),
+        _ => (None, tc, dt),
+    }
+}
+
+/// A 7.5 mm bean rolling down a 20-degree incline (mu = 0.33): the measured acceleration along
+/// the slope (analytic 5/7 g sin 20 for sphere inertia), or None if it blew up.
+pub fn incline(integ: Integrator, steps_per_tc: Real) -> (Option<Real>, Real) {
+    let r: Real = 0.00375;
+    let th: Real = 20f64.to_radians();
+    let (pp, pw) = table1(Damping::Restitution(0.3), 0.33);
+    let m = 4.0 / 3.0 * PI * r.powi(3) * 1033.0;
+    let tc = contact_time(pw.kn, pw.eta(m), m);
+    let dt = tc / steps_per_tc;
+    let a = Vector::new(0.0, 0.0);
+    let b = Vector::new(2.0 * th.cos(), -2.0 * th.sin());
+    let n = Vector::new(th.sin(), th.cos());
+    let sink = m * 9.81 * th.cos() / pw.kn;
+    let x0 = a + (b - a) * 0.05 + n * (r - sink);
+    let mut w = small_world(
+        &[disk(r, x0, Vector::zeros(), 0.0)],
+        vec![Wall::new("slope", a, b)],
+        pp,
+        pw,
+        Vector::new(0.0, -9.81),
+        dt,
+        integ,
+    );
+    let tdir = (b - a).normalize();
+    let settle = (0.02 / dt) as usize;
+    for _ in 0..settle {
+        w.step();
+    }
+    let (s0, v0, t0) = (
+        w.particles.pos[0].dot(&tdir),
+        w.particles.vel[0].dot(&tdir),
+        w.time,
+    );
+    let n_meas = (0.2 / dt) as usize;
+    for _ in 0..n_meas {
+        w.step();
+    }
+    let t = w.time - t0;
+    let s1 = w.particles.pos[0].dot(&tdir);
+    let acc = 2.0 * (s1 - s0 - v0 * t) / (t * t);
+    (
+        acc.is_finite().then_some(acc).filter(|a| a.abs() < 100.0),
+        dt,
+    )
+}
+
+const SILO: &str = r#"
+[time]
+dt_s = 5.2711e-6
+duration_s = 0.6
+[silo]
+width_m = 0.16
+height_m = 0.4
+hopper_angle_deg = 45
+outlet_width_m = 0.04
+[particles]
+density_kg_m3 = 1033
+classes = [{ diameter_m = 0.006, count = 200 }, { diameter_m = 0.0075, count = 200 }]
+[particles.fill]
+method = "lattice"
+settle_s = 0.25
+settle_damping = { restitution = 0.1 }
+[pressure]
+average_from_s = 0.0
+[materials.particle_particle]
+damping = { gamma_per_s = 130.48 }
+[materials.particle_wall]
+damping = { gamma_per_s = 139.62 }
+"#;
+
+/// Discharge of a small silo (400 beans, 45 degrees, 0.04 m outlet, Table 1 with the gamma
+/// damping reading, 0.6 s): (discharged count, mean normal pressure on the hopper walls in Pa),
+/// or None if the guard stopped it.
+pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)> {
+    let src = SILO
+        .replace("dt_s = 5.2711e-6", &format!("dt_s = {dt:e}"))
+        .replace("[particles]", &format!("[particles]\nseed = {seed}"));
+    let mut scn = Scenario::from_str(&src, "wp").ok()?;
+    scn.integrator = integ;
+    let mut sc = scene::setup(&scn);
+    sc.world.set_threads(1);
+    let mut guard = scene::Guard::new(0.5);
+    let frame_every = ((0.01 / dt) as u64).max(1);
+    while sc.world.time < scn.duration {
+        sc.step();
+        if sc.world.steps.is_multiple_of(frame_every) {
+            let scan = sc.world.overlap_and_elastic_energy();
+            if guard.check(&sc, scan).is_some() {
+                return None;
+            }
+        }
+    }
+    let segs = sc.pressure.as_ref()?.summary(&sc.world);
+    let hop: Vec<Real> = segs
+        .iter()
+        .filter(|s| s.wall.ends_with("hopper"))
+        .map(|s| s.mean_normal_pressure_pa)
+        .collect();
+    Some((
+        sc.log.discharged as Real,
+        hop.iter().sum::<Real>() / hop.len() as Real,
+    ))
+}
+
+fn rel(v: Real, r: Real) -> Real {
+    ((v - r) / r).abs()
+}
+
+/// Runs the work-precision benchmark; `quick` uses fewer steps and one seed.
+pub fn work_precision(quick: bool, progress: bool) -> Vec<Row> {
+    let ladder: &[Real] = if quick {
+        &[10.0, 27.0, 100.0]
+    } else {
+        &[10.0, 20.0, 27.0, 50.0, 100.0, 200.0, 400.0]
+    };
+    let seeds: &[u64] = if quick { &[1] } else { &[1, 2] };
+    let mut rows = Vec::new();
+    for integ in Integrator::ALL {
+        for &s in ladder {
+            let t = Instant::now();
+            let (res, tc, dt) = collision(integ, s);
+            let el = t.elapsed().as_secs_f64();
+            let (e, tcm) = res.unwrap_or((Real::NAN, Real::NAN));
+            rows.push(Row {
+                integrator: integ.name(),
+                case: "collision restitution (analytic e = 0.5)",
+                steps_per_tc: s,
+                dt,
+                value: e,
+                reference: 0.5,
+                rel_error: rel(e, 0.5),
+                run_time_s: el,
+            });
+            rows.push(Row {
+                integrator: integ.name(),
+                case: "collision contact time (analytic)",
+                steps_per_tc: s,
+                dt,
+                value: tcm,
+                reference: tc,
+                rel_error: rel(tcm, tc),
+                run_time_s: el,
+            });
+            let t = Instant::now();
+            let (acc, dt) = incline(integ, s);
+            let exact = 5.0 / 7.0 * 9.81 * 20f64.to_radians().sin();
+            let a = acc.unwrap_or(Real::NAN);
+            rows.push(Row {
+                integrator: integ.name(),
+                case: "incline rolling acceleration (analytic 5/7 g sin)",
+                steps_per_tc: s,
+                dt,
+                value: a,
+                reference: exact,
+                rel_error: rel(a, exact),
+                run_time_s: t.elapsed().as_secs_f64(),
+            });
+        }
+        if progress {
+            eprintln!("  {}: analytic cases done", integ.name());
+        }
+    }
+    // Silo: reference at the finest dt / 8 with velocity Verlet, averaged over seeds.
+    let tc_min = {
+        let scn = Scenario::from_str(SILO, "wp").unwrap();
+        crate::config::check::check(&scn).min_contact_time
+    };
+    let silo_ladder: &[Real] = if quick {
+        &[10.0, 27.0]
+    } else {
+        &[10.0, 20.0, 27.0, 50.0]
+    };
+    let dt_ref = tc_min / silo_ladder.iter().cloned().fold(0.0, Real::max) / 8.0;
+    let mut refs = (0.0, 0.0);
+    for &seed in seeds {
+        let r = discharge(Integrator::VelocityVerlet, dt_ref, seed).expect("reference run");
+        refs.0 += r.0 / seeds.len() as Real;
+        refs.1 += r.1 / seeds.len() as Real;
+    }
+    if progress {
+        eprintln!(
+            "  silo reference at dt = {dt_ref:.3e} s: {:.1} discharged, {:.1} Pa",
+            refs.0, refs.1
+        );
+    }
+    for integ in Integrator::ALL {
+        for &s in silo_ladder {
+            let dt = tc_min / s;
+            let t = Instant::now();
+            let mut acc = Some((0.0, 0.0));
+            for &seed in seeds {
+                acc = match (acc, discharge(integ, dt, seed)) {
+                    (Some(a), Some(r)) => Some((
+                        a.0 + r.0 / seeds.len() as Real,
+                        a.1 + r.1 / seeds.len() as Real,
+                    )),
+                    _ => None,
+                };
+            }
+            let el = t.elapsed().as_secs_f64() / seeds.len() as Real;
+            let (n, pr) = acc.unwrap_or((Real::NAN, Real::NAN));
+            rows.push(Row {
+                integrator: integ.name(),
+                case: "silo discharged count in 0.6 s (ref: dt/8 run)",
+                steps_per_tc: s,
+                dt,
+                value: n,
+                reference: refs.0,
+                rel_error: rel(n, refs.0),
+                run_time_s: el,
+            });
+            rows.push(Row {
+                integrator: integ.name(),
+                case: "silo mean hopper normal pressure (ref: dt/8 run)",
+                steps_per_tc: s,
+                dt,
+                value: pr,
+                reference: refs.1,
+                rel_error: rel(pr, refs.1),
+                run_time_s: el,
+            });
+        }
+        if progress {
+            eprintln!("  {}: silo cases done", integ.name());
+        }
+    }
+    rows
+}
+
+/// CSV of the rows.
+pub fn to_csv(rows: &[Row]) -> String {
+    let mut s =
+        String::from("integrator,case,steps_per_tc,dt_s,value,reference,rel_error,run_time_s\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},\"{}\",{},{:e},{},{},{},{:.4}",
+            r.integrator,
+            r.case,
+            r.steps_per_tc,
+            r.dt,
+            r.value,
+            r.reference,
+            r.rel_error,
+            r.run_time_s
+        );
+    }
+    s
+}
+
+/// Markdown table of the rows, one table per case.
+pub fn to_markdown(rows: &[Row], header: &str) -> String {
+    let mut s = format!("# Work-precision benchmark\n\n{header}\n");
+    let mut cases: Vec<&str> = rows.iter().map(|r| r.case).collect();
+    cases.dedup();
+    cases.sort();
+    cases.dedup();
+    for c in cases {
+        let _ = writeln!(s, "\n## {c}\n\n| integrator | t_c/dt | dt (s) | value | reference | rel. error | run time (s) |\n|---|---|---|---|---|---|---|");
+        for r in rows.iter().filter(|r| r.case == c) {
+            let err = if r.rel_error.is_nan() {
+                "blew up".to_string()
+            } else {
+                format!("{:.2e}", r.rel_error)
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.3e} | {:.5e} | {:.5e} | {} | {:.3} |",
+                r.integrator, r.steps_per_tc, r.dt, r.value, r.reference, err, r.run_time_s
+            );
+        }
+    }
+    s
+}
+
+/// One kernel's timing.
+#[derive(Clone, Debug)]
+pub struct KernelTiming {
+    /// Kernel name.
+    pub name: &'static str,
+    /// Elements it processes per call (particles or pairs).
+    pub elements: usize,
+    /// What an element is.
+    pub unit: &'static str,
+    /// Time per call (s): the mean over the fastest of ten batches of calls (the machine's
+    /// other load only ever adds time).
+    pub seconds: Real,
+}
+
+/// Times the step's kernels on a settled scene with `threads` threads: the neighbour rebuild
+/// (binning + pair list), the pair contact loop (with the wall contacts, which it makes), the
+/// particle loop (adding up the pair sums and wall contacts, without the velocity update), the
+/// wall contacts alone and the Verlet kick-drift, each in ten batches of `reps / 10` calls.
+pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming> {
+    let mut sc = scene::settled(scn, Some(std::path::Path::new("recordings/cache")));
+    sc.world.set_threads(threads);
+    {
+        let w = &mut sc.world;
+        // The production contact laws, which the settling process restores at t = 0: the
+        // settled state still carries the settling damping (the wall contacts' coefficient
+        // then took a logarithm and a square root per contact).
+        (w.pp, w.pw) = (scn.pp, scn.pw);
+        w.rebuild();
+        let n = w.particles.len();
+        let mut out = Vec::new();
+        let mut time = |name, elements, unit, f: &mut dyn FnMut()| {
+            f();
+            let batch = reps.div_ceil(10).max(1);
+            let mut best = Real::INFINITY;
+            for _ in 0..10 {
+                let t = Instant::now();
+                for _ in 0..batch {
+                    f();
+                }
+                best = best.min(t.elapsed().as_secs_f64() / batch as Real);
+            }
+            out.push(KernelTiming {
+                name,
+                elements,
+                unit,
+                seconds: best,
+            });
+        };
+        let pairs = w.nl.len();
+        time("neighbour rebuild", n, "particles", &mut || {
+            w.rebuild();
+        });
+        time("pair + wall contacts", pairs, "pairs", &mut || {
+            w.pair_forces()
+        });
+        time(
+            "particle loop (adding up the forces)",
+            n,
+            "particles",
+            &mut || w.particle_loop(false),
+        );
+        let candidates = w.wall_candidates().len();
+        time(
+            "wall contacts",
+            candidates,
+            "particles near walls",
+            &mut || w.wall_contact_pass(),
+        );
+        w.particle_loop(false);
+        time(
+            "guard scan (overlap + elastic energy)",
+            pairs,
+            "pairs",
+            &mut || {
+                std::hint::black_box(w.overlap_and_elastic_energy());
+            },
+        );
+        let saved = w.particles.clone();
+        time("Verlet kick-drift", n, "particles", &mut || w.kick_drift());
+        w.particles = saved;
+        let mut s2 = scene::settled(scn, Some(std::path::Path::new("recordings/cache")));
+        s2.world.set_threads(threads);
+        // As the run loop steps between the steps it records: the last pass left to the next.
+        time("whole step (scene)", n, "particles", &mut || {
+            s2.step_deferring_kick()
+        });
+        out
+    }
+}
+
+/// What `siloflow bench host` measures of the machine, to read the speed figures by: the same
+/// 2-core machine kind has given the reference scene from 4.7e7 to 1.05e8 particle-steps/s on 2
+/// threads within one day, and these say which of its parts changed.
+#[derive(Clone, Copy, Debug)]
+pub struct HostProbe {
+    /// Round trip of one cache line between two threads (ns): both cores in one cache complex
+    /// give tens of ns; hundreds mean the two cores share no cache (another die, or socket).
+    pub core_to_core_ns: f64,
+    /// A fixed floating-point loop alone on one thread (s).
+    pub compute_one_s: f64,
+    /// The same loop on two threads at once, the slower of the two (s): about `compute_one_s`
+    /// when the two cores are the machine's own; more when they share a physical core or the
+    /// host takes them away.
+    pub compute_two_s: f64,
+    /// A dependent load into a 4 MiB buffer, in random order (ns; a shared last-level cache).
+    pub load_4mib_ns: f64,
+    /// The same into 64 MiB (ns; main memory).
+    pub load_64mib_ns: f64,
+}
+
+/// Measures [`HostProbe`] (about two seconds).
+pub fn host_probe() -> HostProbe {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Arc;
+    // Ping-pong: the caller writes odd values, the other thread answers with the next even one.
+    let trips = 100_000u64;
+    let mut core_to_core_ns = f64::INFINITY;
+    for _ in 0..5 {
+        let flag = Arc::new(AtomicU64::new(0));
+        let f = flag.clone();
+        let other = std::thread::spawn(move || {
+            for i in 0..trips {
+                while f.load(Ordering::Acquire) != 2 * i + 1 {
+                    std::hint::spin_loop();
+                }
+                f.store(2 * i + 2, Ordering::Release);
+            }
+        });
+        let t = Instant::now();
+        for i in 0..trips {
+            flag.store(2 * i + 1, Ordering::Release);
+            while flag.load(Ordering::Acquire) != 2 * i + 2 {
+                std::hint::spin_loop();
+            }
+        }
+        core_to_core_ns = core_to_core_ns.min(t.elapsed().as_secs_f64() / trips as f64 * 1e9);
+        other.join().expect("the ping-pong thread");
+    }
+    // Eight independent multiply-add chains (no memory traffic).
+    fn compute() -> f64 {
+        let t = Instant::now();
+        let mut a = [1.0f64; 8];
+        for _ in 0..40_000_000 {
+            for x in a.iter_mut() {
+                *x = *x * 0.999_999_9 + 1e-7;
+            }
+            std::hint::black_box(&mut a);
+        }
+        std::hint::black_box(a);
+        t.elapsed().as_secs_f64()
+    }
+    let compute_one_s = (0..2).map(|_| compute()).fold(f64::INFINITY, f64::min);
+    let other = std::thread::spawn(compute);
+    let mine = compute();
+    let compute_two_s = mine.max(other.join().expect("the compute thread"));
+    // Pointer chase through one random cycle over the buffer (a cache line per step).
+    fn chase(bytes: usize) -> f64 {
+        let n = bytes / 64;
+        let stride = 8; // u64s per cache line
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        for i in (1..n).rev() {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            order.swap(i, (s % (i as u64 + 1)) as usize);
+        }
+        let mut next = vec![0u64; n * stride];
+        for k in 0..n {
+            next[order[k] * stride] = (order[(k + 1) % n] * stride) as u64;
+        }
+        let loads = 2_000_000;
+        let mut at = 0usize;
+        let t = Instant::now();
+        for _ in 0..loads {
+            at = next[at] as usize;
+        }
+        std::hint::black_box(at);
+        t.elapsed().as_secs_f64() / loads as f64 * 1e9
+    }
+    HostProbe {
+        core_to_core_ns,
+        compute_one_s,
+        compute_two_s,
+        load_4mib_ns: chase(4 << 20),
+        load_64mib_ns: chase(64 << 20),
+    }
+}

@@ -1,0 +1,428 @@
+//! The recorder thread: the only part of siloflow that knows Rerun.
+//!
+//! It owns the `RecordingStream`, receives plain [`Message`]s from the simulation thread over a
+//! bounded crossbeam channel (the simulation waits when the recorder falls behind; nothing is
+//! dropped), and logs: the walls as static line strips (the gate on the timeline, cleared when
+//! it opens), the particles as 2-D points with radii and colours by size on the `sim_time`
+//! timeline, scalar plots (kinetic energy, particle count, discharged count, largest
+//! overlap/radius) and text events. A default blueprint puts the silo beside the plots.
+//!
+//! A 2-D scene is logged as 2-D archetypes. Rerun's 2-D view draws y downwards, so everything
+//! under `silo/` is then logged as (x, -y): the silo appears upright, and a reader of the
+//! `.rrd` negates y to get the simulation's coordinates back. A 3-D scene is logged as 3-D
+//! archetypes in its own coordinates (z up) and shown in a 3-D view. The stream is flushed and dropped when the channel closes, on every exit
+//! path (normal end, guard stop, Ctrl-C), which writes the `.rrd` footer.
+
+use crate::io::snapshot::{Frame, Message, SceneInfo};
+use crossbeam_channel::Receiver;
+use rerun::blueprint::{
+    Blueprint, Horizontal, Spatial2DView, Spatial3DView, TimeSeriesView, Vertical,
+};
+use std::path::PathBuf;
+
+/// Where the recording goes.
+#[derive(Clone, Debug)]
+pub enum Target {
+    /// An `.rrd` file.
+    File(PathBuf),
+    /// The file, and a live viewer at this gRPC address (`rerun+http://HOST:PORT/proxy`).
+    FileAndConnect(PathBuf, String),
+    /// The file, and a viewer spawned from `rerun` on the PATH.
+    FileAndSpawn(PathBuf),
+}
+
+/// What the recorder did.
+#[derive(Clone, Debug, Default)]
+pub struct RecorderReport {
+    /// Frames logged.
+    pub frames: u64,
+}
+
+/// Colour of a size class (RGBA): small beans amber, large beans green-blue, others grey.
+pub fn class_colour(class: u16) -> [u8; 4] {
+    match class {
+        0 => [232, 170, 60, 255],
+        1 => [70, 150, 190, 255],
+        2 => [200, 90, 110, 255],
+        _ => [160, 160, 160, 255],
+    }
+}
+
+/// Colour of a stratum (the paper's two alternating shades).
+pub fn stratum_colour(stratum: u8) -> [u8; 4] {
+    match stratum {
+        1 => [120, 70, 30, 255],
+        _ => [235, 215, 160, 255],
+    }
+}
+
+/// The default layout: the silo beside the run's plots and, when measured, one wall-pressure
+/// plot per wall (a series per segment).
+fn blueprint(scene: &SceneInfo) -> Blueprint {
+    let silo = if scene.dimension == 3 {
+        Spatial3DView::new("silo").with_origin("silo").into()
+    } else {
+        Spatial2DView::new("silo").with_origin("silo").into()
+    };
+    let mut cols = vec![
+        silo,
+        Vertical::new([
+            TimeSeriesView::new("discharged")
+                .with_origin("plots/discharged")
+                .into(),
+            TimeSeriesView::new("particles")
+                .with_origin("plots/particles")
+                .into(),
+            TimeSeriesView::new("kinetic energy (J)")
+                .with_origin("plots/kinetic_energy")
+                .into(),
+            TimeSeriesView::new("max overlap / radius")
+                .with_origin("plots/max_overlap_ratio")
+                .into(),
+            TimeSeriesView::new("arch over the outlet (1 = arched)")
+                .with_origin("plots/arch_state")
+                .into(),
+        ])
+        .into(),
+    ];
+    if !scene.pressure_walls.is_empty() {
+        cols.push(
+            Vertical::new(scene.pressure_walls.iter().map(|w| {
+                TimeSeriesView::new(format!("{w}: normal pressure (Pa) per segment"))
+                    .with_origin(format!("pressure/{w}/normal"))
+                    .into()
+            }))
+            .into(),
+        );
+    }
+    Blueprint::new(Horizontal::new(cols))
+}
+
+/// Sets the `sim_time` timeline; negative times (the settling before the gate opens) are kept,
+/// which `set_duration_secs` would refuse.
+fn set_sim_time(rec: &rerun::RecordingStream, t: f64) {
+    rec.set_time(
+        "sim_time",
+        rerun::TimeCell::from_duration_nanos((t * 1e9).round() as i64),
+    );
+}
+
+/// A point as the 2-D view draws it: (x, -y).
+fn flip(p: [f32; 3]) -> [f32; 2] {
+    [p[0], -p[1]]
+}
+
+struct Logger {
+    rec: rerun::RecordingStream,
+    /// The scene's dimension: 2-D or 3-D archetypes.
+    dim: usize,
+    gate: Option<usize>,
+    gate_drawn: bool,
+    arch_drawn: bool,
+    marks_drawn: bool,
+    pressure_named: bool,
+    scene: Option<SceneInfo>,
+}
+
+impl Logger {
+    /// Points at `pts` (m) with radii (m) and colours, as 2-D or 3-D points.
+    fn points(
+        &self,
+        path: &str,
+        pts: &[[f32; 3]],
+        radii: impl IntoIterator<Item = f32>,
+        colours: impl IntoIterator<Item = [u8; 4]>,
+    ) -> rerun::RecordingStreamResult<()> {
+        let radii: Vec<f32> = radii.into_iter().collect();
+        let colours: Vec<[u8; 4]> = colours.into_iter().collect();
+        if self.dim == 3 {
+            let p = rerun::Points3D::new(pts.iter().copied());
+            self.rec
+                .log(path, &p.with_radii(radii).with_colors(colours))
+        } else {
+            let p = rerun::Points2D::new(pts.iter().map(|&p| flip(p)));
+            self.rec
+                .log(path, &p.with_radii(radii).with_colors(colours))
+        }
+    }
+
+    /// Line strips through `strips` (m), as 2-D or 3-D strips, `static_` for what never
+    /// changes.
+    fn strips(
+        &self,
+        path: &str,
+        strips: &[Vec<[f32; 3]>],
+        radii: impl IntoIterator<Item = f32>,
+        colours: impl IntoIterator<Item = [u8; 4]>,
+        static_: bool,
+    ) -> rerun::RecordingStreamResult<()> {
+        let radii: Vec<f32> = radii.into_iter().collect();
+        let colours: Vec<[u8; 4]> = colours.into_iter().collect();
+        let log = |a: &dyn rerun::AsComponents| {
+            if static_ {
+                self.rec.log_static(path, a)
+            } else {
+                self.rec.log(path, a)
+            }
+        };
+        if self.dim == 3 {
+            let s = rerun::LineStrips3D::new(strips.iter().cloned());
+            log(&s.with_radii(radii).with_colors(colours))
+        } else {
+            let s = rerun::LineStrips2D::new(
+                strips
+                    .iter()
+                    .map(|s| s.iter().map(|&p| flip(p)).collect::<Vec<_>>()),
+            );
+            log(&s.with_radii(radii).with_colors(colours))
+        }
+    }
+
+    fn scene(&mut self, s: SceneInfo) -> rerun::RecordingStreamResult<()> {
+        self.dim = s.dimension;
+        let fixed: Vec<Vec<[f32; 3]>> = s
+            .walls
+            .iter()
+            .filter(|w| w.name != "gate")
+            .map(|w| w.points.clone())
+            .collect();
+        self.strips("silo/walls", &fixed, [0.0015], [[40, 40, 40, 255]], true)?;
+        self.gate = s.walls.iter().position(|w| w.name == "gate");
+        let text = format!(
+            "# {}\n\n{}\n\nSize classes: {}\n\n{}",
+            s.scenario,
+            s.description,
+            s.class_diameters
+                .iter()
+                .enumerate()
+                .map(|(i, d)| format!("class {i}: {:.1} mm", d * 1000.0))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if s.dimension == 3 {
+                "Coordinates under `silo/` are the simulation's, in metres (z up)."
+            } else {
+                "Coordinates under `silo/` are (x, -y) in metres so the silo shows upright in the 2-D view (y down)."
+            }
+        );
+        self.rec
+            .log_static("description", &rerun::TextDocument::from_markdown(text))?;
+        blueprint(&s).send(
+            &self.rec,
+            rerun::blueprint::BlueprintActivation {
+                make_active: true,
+                make_default: true,
+            },
+        )?;
+        self.scene = Some(s);
+        Ok(())
+    }
+
+    fn frame(&mut self, f: Frame) -> rerun::RecordingStreamResult<()> {
+        set_sim_time(&self.rec, f.t);
+        if let (Some(g), Some(scene)) = (self.gate, &self.scene) {
+            let active = f.wall_active.get(g).copied().unwrap_or(false);
+            if active != self.gate_drawn || f.step == 0 {
+                if active {
+                    let w = [scene.walls[g].points.clone()];
+                    self.strips("silo/gate", &w, [0.0015], [[200, 40, 40, 255]], false)?;
+                } else {
+                    self.rec.log("silo/gate", &rerun::Clear::flat())?;
+                }
+                self.gate_drawn = active;
+            }
+        }
+        let colours: Vec<[u8; 4]> = f
+            .class
+            .iter()
+            .zip(&f.stratum)
+            .map(|(&c, &s)| {
+                if s == 0 {
+                    class_colour(c)
+                } else {
+                    stratum_colour(s)
+                }
+            })
+            .collect();
+        self.points("silo/particles", &f.pos, f.radius.iter().copied(), colours)?;
+        self.rec.log(
+            "plots/kinetic_energy",
+            &rerun::Scalars::single(f.kinetic_energy),
+        )?;
+        self.rec
+            .log("plots/particles", &rerun::Scalars::single(f.count as f64))?;
+        self.rec.log(
+            "plots/discharged",
+            &rerun::Scalars::single(f.discharged as f64),
+        )?;
+        self.rec.log(
+            "plots/max_overlap_ratio",
+            &rerun::Scalars::single(f.max_overlap_ratio),
+        )?;
+        if let Some(a) = f.arch_state {
+            self.rec
+                .log("plots/arch_state", &rerun::Scalars::single(a as f64))?;
+            if f.arch_points.is_empty() {
+                if self.arch_drawn {
+                    self.rec.log("silo/arch", &rerun::Clear::recursive())?;
+                    self.arch_drawn = false;
+                }
+            } else {
+                let radii = f.arch_radii.iter().map(|r| r * 1.1);
+                let red = std::iter::repeat_n([220, 30, 30, 255], f.arch_points.len());
+                self.points("silo/arch/particles", &f.arch_points, radii, red)?;
+                let chain = [f.arch_points.clone()];
+                self.strips("silo/arch/chain", &chain, [0.0008], [[255; 4]], false)?;
+                self.arch_drawn = true;
+            }
+        }
+        if !f.contacts.is_empty() {
+            let fmax = f.contact_force.iter().cloned().fold(1e-9f32, f32::max);
+            let colours: Vec<[u8; 4]> = f
+                .contact_force
+                .iter()
+                .map(|&c| {
+                    let x = (c / fmax).clamp(0.0, 1.0);
+                    [
+                        (60.0 + 195.0 * x) as u8,
+                        (60.0 * (1.0 - x)) as u8,
+                        (200.0 * (1.0 - x)) as u8,
+                        255,
+                    ]
+                })
+                .collect();
+            let radii: Vec<f32> = f
+                .contact_force
+                .iter()
+                .map(|&c| 0.0003 + 0.0012 * (c / fmax).clamp(0.0, 1.0))
+                .collect();
+            let segs: Vec<Vec<[f32; 3]>> = f.contacts.iter().map(|s| s.to_vec()).collect();
+            self.strips("silo/contacts", &segs, radii, colours, false)?;
+        }
+        if !f.overlap_marks.is_empty() || self.marks_drawn {
+            let n = f.overlap_marks.len();
+            let magenta = std::iter::repeat_n([255, 0, 255, 255], n);
+            let radii = std::iter::repeat_n(0.0015, n);
+            self.points("silo/overlaps", &f.overlap_marks, radii, magenta)?;
+            self.marks_drawn = !f.overlap_marks.is_empty();
+        }
+        Ok(())
+    }
+
+    fn pressure(
+        &mut self,
+        t: f64,
+        walls: Vec<crate::measure::pressure::WallPressureFrame>,
+    ) -> rerun::RecordingStreamResult<()> {
+        set_sim_time(&self.rec, t);
+        for w in walls {
+            // One entity per wall and component, one series per segment (named segNN).
+            for (kind, vals) in [("normal", &w.normal_pa), ("shear", &w.shear_pa)] {
+                let path = format!("pressure/{}/{kind}", w.wall);
+                if !self.pressure_named {
+                    let names: Vec<String> =
+                        (0..vals.len()).map(|i| format!("seg{i:02}")).collect();
+                    self.rec
+                        .log_static(path.clone(), &rerun::SeriesLines::new().with_names(names))?;
+                }
+                self.rec
+                    .log(path, &rerun::Scalars::new(vals.iter().map(|&v| v as f64)))?;
+            }
+        }
+        self.pressure_named = true;
+        Ok(())
+    }
+}
+
+fn open(target: &Target) -> Result<rerun::RecordingStream, String> {
+    // Frames come a few per second of wall time: batch up to 5 s (or 8 MiB) per chunk, so a long
+    // recording is not made of one small chunk per entity per frame.
+    let batching = rerun::log::ChunkBatcherConfig {
+        flush_tick: std::time::Duration::from_secs(5),
+        flush_num_bytes: 8 * 1024 * 1024,
+        ..rerun::log::ChunkBatcherConfig::DEFAULT
+    };
+    let builder = rerun::RecordingStreamBuilder::new("siloflow").batcher_config(batching);
+    let file_sink = |p: &PathBuf| {
+        rerun::sink::FileSink::new(p).map_err(|e| format!("cannot write {}: {e}", p.display()))
+    };
+    let res = match target {
+        Target::File(p) => builder
+            .save(p)
+            .map_err(|e| format!("cannot write {}: {e}", p.display())),
+        Target::FileAndConnect(p, addr) => {
+            let uri = addr.parse().map_err(|e| format!("--connect {addr}: {e}"))?;
+            builder
+                .set_sinks((file_sink(p)?, rerun::sink::GrpcSink::new(uri)))
+                .map_err(|e| e.to_string())
+        }
+        Target::FileAndSpawn(p) => {
+            rerun::spawn(&Default::default())
+                .map_err(|e| format!("--spawn: cannot start the viewer: {e}"))?;
+            let uri = format!(
+                "rerun+http://127.0.0.1:{}/proxy",
+                rerun::DEFAULT_SERVER_PORT
+            )
+            .parse()
+            .map_err(|e| format!("{e}"))?;
+            builder
+                .set_sinks((file_sink(p)?, rerun::sink::GrpcSink::new(uri)))
+                .map_err(|e| e.to_string())
+        }
+    };
+    res
+}
+
+/// Opens the recording (so an unwritable path fails before the simulation starts) and returns
+/// the recorder thread. The thread ends, flushing and closing the recording, when every sender
+/// of `rx` is gone.
+pub fn spawn(
+    target: Target,
+    rx: Receiver<Message>,
+) -> Result<std::thread::JoinHandle<Result<RecorderReport, String>>, String> {
+    let rec = open(&target)?;
+    Ok(std::thread::Builder::new()
+        .name("recorder".into())
+        .spawn(move || {
+            let mut lg = Logger {
+                rec,
+                dim: 2,
+                gate: None,
+                gate_drawn: false,
+                arch_drawn: false,
+                marks_drawn: false,
+                pressure_named: false,
+                scene: None,
+            };
+            let mut report = RecorderReport::default();
+            let mut err = None;
+            for msg in rx.iter() {
+                if err.is_some() {
+                    continue; // keep draining so the simulation never blocks
+                }
+                let r = match msg {
+                    Message::Scene(s) => lg.scene(s),
+                    Message::Frame(f) => {
+                        report.frames += 1;
+                        lg.frame(f)
+                    }
+                    Message::Pressure { t, walls } => lg.pressure(t, walls),
+                    Message::Event { t, text, level } => {
+                        set_sim_time(&lg.rec, t);
+                        lg.rec
+                            .log("events", &rerun::TextLog::new(text).with_level(level))
+                    }
+                };
+                if let Err(e) = r {
+                    err = Some(e.to_string());
+                }
+            }
+            let flushed = lg.rec.flush_blocking();
+            drop(lg);
+            match (err, flushed) {
+                (Some(e), _) => Err(format!("recording error: {e}")),
+                (None, Err(e)) => Err(format!("recording flush error: {e}")),
+                (None, Ok(())) => Ok(report),
+            }
+        })
+        .expect("recorder thread"))
+}

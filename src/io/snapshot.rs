@@ -1,0 +1,99 @@
+//! Plain messages from the simulation thread to the recorder thread. No Rerun type appears
+//! here: the recorder turns these into its own archetypes, and a build without Rerun just
+//! drains them.
+
+/// A wall as the recorder draws it.
+#[derive(Clone, Debug)]
+pub struct WallGeom {
+    /// Wall name.
+    pub name: String,
+    /// Its outline (m), in 3-D coordinates ([`crate::math::project`]; z = 0 in 2-D).
+    pub points: Vec<[f32; 3]>,
+}
+
+/// Static description of the scene, sent once first.
+#[derive(Clone, Debug)]
+pub struct SceneInfo {
+    /// Scenario name.
+    pub scenario: String,
+    /// Spatial dimension of the engine (2 or 3).
+    pub dimension: usize,
+    /// Description and figure reference.
+    pub description: String,
+    /// Walls.
+    pub walls: Vec<WallGeom>,
+    /// Diameter of each size class (m), for colours and the legend.
+    pub class_diameters: Vec<f32>,
+    /// Walls whose pressure is measured (one plot each).
+    pub pressure_walls: Vec<String>,
+    /// Segments per measured wall.
+    pub pressure_segments: usize,
+    /// Whether particles are coloured by stratum once assigned.
+    pub strata: bool,
+}
+
+/// One output frame of the simulation.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Simulated time (s); negative while the fill settles.
+    pub t: f64,
+    /// Step count.
+    pub step: u64,
+    /// Stable particle ids.
+    pub ids: Vec<u32>,
+    /// Centre positions (m), in 3-D coordinates (z = 0 in 2-D).
+    pub pos: Vec<[f32; 3]>,
+    /// Radii (m).
+    pub radius: Vec<f32>,
+    /// Size class of each particle.
+    pub class: Vec<u16>,
+    /// Stratum of each particle (0 none yet, 1 or 2).
+    pub stratum: Vec<u8>,
+    /// Kinetic energy, translational plus rotational (J).
+    pub kinetic_energy: f64,
+    /// Particles in the domain.
+    pub count: usize,
+    /// Particles discharged so far.
+    pub discharged: usize,
+    /// Largest overlap / radius over all contacts.
+    pub max_overlap_ratio: f64,
+    /// Whether each wall is active (the gate opens).
+    pub wall_active: Vec<bool>,
+    /// 1 while an arch blocks the outlet, else 0 (None without a detector).
+    pub arch_state: Option<u8>,
+    /// The arch's particle centres (m), in chain order; empty when flowing.
+    pub arch_points: Vec<[f32; 3]>,
+    /// The arch's particle radii (m).
+    pub arch_radii: Vec<f32>,
+    /// Force network: segments between touching centres (m) (empty unless enabled).
+    pub contacts: Vec<[[f32; 3]; 2]>,
+    /// Normal force of each contact segment (N).
+    pub contact_force: Vec<f32>,
+    /// Midpoints of contacts whose overlap passes the mark threshold (m).
+    pub overlap_marks: Vec<[f32; 3]>,
+}
+
+/// A message to the recorder.
+#[derive(Clone, Debug)]
+pub enum Message {
+    /// Scene description, first.
+    Scene(SceneInfo),
+    /// An output frame.
+    Frame(Frame),
+    /// Wall pressures averaged since the previous frame.
+    Pressure {
+        /// Time (s).
+        t: f64,
+        /// Per measured wall.
+        walls: Vec<crate::measure::pressure::WallPressureFrame>,
+    },
+    /// A text event at simulated time `t` (s).
+    Event {
+        /// Time (s).
+        t: f64,
+        /// What happened.
+        text: String,
+        /// Severity: "INFO", "WARN" or "ERROR".
+        level: &'static str,
+    },
+}

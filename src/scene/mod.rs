@@ -1,0 +1,322 @@
+//! Running a scenario: a small driver with setup / before-step / after-step hooks, after
+//! MercuryDPM's scene drivers.
+//!
+//! [`run`] builds the world from a [`Scenario`], installs the processes the scene needs
+//! ([`Settle`], [`Gate`], [`Outflow`]), steps until the duration is reached, a stop is asked for
+//! (Ctrl-C) or the guard trips, and sends a [`Message::Frame`] at the output frame rate to the
+//! recorder through the given sender. It returns the [`Summary`].
+//!
+//! The scene layer: [`setup`] builds a [`Scene`] (the world with its processes and
+//! measurements) from a scenario, [`run::run`] drives it. Its files: [`process`] (the hook
+//! trait and the counters), the processes [`settle`], [`gate`], [`inflow`], [`outflow`],
+//! [`strata`], the open [`boundary`], the lattice [`fill`], [`build`] (walls and beans of a
+//! scenario) and [`placement`] (a start that cannot be right), [`saved`] states and the
+//! settled-fill cache, the run [`guard`], the snapshots of a [`frame`], and [`run`].
+
+pub mod boundary;
+pub mod build;
+pub mod fill;
+pub mod frame;
+pub mod gate;
+pub mod guard;
+pub mod inflow;
+pub mod load;
+pub mod outflow;
+pub mod placement;
+pub mod process;
+pub mod run;
+pub mod saved;
+pub mod settle;
+pub mod strata;
+
+pub use guard::{escape_check, guard, EnergyGuard, Guard};
+pub use process::{Process, RunLog, WARNING};
+pub use run::{run, settled, RunOptions, StartFrom, Stop};
+pub use saved::{check_start, fill_cache_key, fill_cache_path, SavedState, STATE_FORMAT};
+
+use crate::config::DischargeMode;
+use crate::config::{FillMethod, Scenario};
+use crate::engine::World;
+use crate::math::{along_up, in_plane, Real};
+use crate::measure::arch::{ArchDetector, Outlet};
+use crate::measure::pressure::WallPressure;
+use crate::scene::boundary::OpenBoundaries;
+use crate::scene::inflow::{Band, Inflow};
+use crate::scene::outflow::Outflow;
+use crate::scene::strata::Strata;
+use gate::Gate;
+use saved::check_state_placement;
+use settle::Settle;
+
+/// A world with its processes and measurements, ready to step.
+pub struct Scene {
+    /// The world.
+    pub world: World,
+    /// The processes, in the order they run.
+    pub procs: Vec<Box<dyn Process>>,
+    /// Wall pressure accumulator, when the scenario measures pressure.
+    pub pressure: Option<WallPressure>,
+    /// Counters of the processes.
+    pub log: RunLog,
+    /// Arch detector over the outlet.
+    pub arch: Option<ArchDetector>,
+    /// Record the force network.
+    pub force_network: bool,
+    /// Overlap marking threshold (fraction of the smaller radius).
+    pub overlap_mark_ratio: Option<Real>,
+    /// Where beans may leave the scene, and what becomes of them.
+    pub boundaries: OpenBoundaries,
+}
+
+/// Builds the scene of a scenario: the world (adjusted for settling), the processes it needs
+/// (settling, gate, strata, inflow, outflow) and the pressure measurement.
+pub fn setup(scn: &Scenario) -> Scene {
+    let mut w = scn.build_world();
+    let mut procs: Vec<Box<dyn Process>> = Vec::new();
+    let silo = scn.silo.as_ref();
+    if let Some(fill) = &scn.fill {
+        match &fill.method {
+            FillMethod::Lattice {
+                settle_s,
+                settle_damping,
+            } => {
+                w.time = -settle_s;
+                if let Some(d) = settle_damping {
+                    w.pp.damping = *d;
+                    w.pw.damping = *d;
+                }
+                procs.push(Box::new(Settle {
+                    pp: scn.pp,
+                    pw: scn.pw,
+                    done: false,
+                }));
+            }
+            FillMethod::Inflow {
+                rate_ml_s,
+                inlet_width_m,
+                inlet_speed_m_s,
+            } => {
+                let s = silo.expect("validated: a fill has a silo");
+                let dmax = fill.classes.iter().map(|c| c.diameter).fold(0.0, Real::max);
+                let c = 0.5 * s.width;
+                let band = Band {
+                    x0: c - 0.5 * inlet_width_m,
+                    x1: c + 0.5 * inlet_width_m,
+                    y0: s.height - 10.0 * dmax,
+                    y1: s.height - 0.5 * dmax,
+                };
+                procs.push(Box::new(Inflow::new(
+                    rate_ml_s * 1e-6,
+                    fill.classes.clone(),
+                    band,
+                    along_up(-inlet_speed_m_s),
+                    scn.density,
+                    scn.mass_model,
+                    scn.strata_fill_period_s,
+                    fill.seed,
+                )));
+            }
+            FillMethod::State { .. } => {}
+        }
+    }
+    if let Some(s) = silo {
+        if scn.discharge != DischargeMode::Closed {
+            if let Some(g) = w.walls.find("gate") {
+                procs.push(Box::new(Gate { wall: g }));
+            }
+        }
+        if let Some(h) = scn.strata_layer_m {
+            procs.push(Box::new(Strata::new(h)));
+        }
+        let dmax = scn.class_diameters().into_iter().fold(0.006, Real::max);
+        procs.push(Box::new(Outflow::new(
+            -scn.removal_depth,
+            scn.discharge,
+            Band {
+                x0: 0.0,
+                x1: s.width,
+                y0: s.height - 3.0 * dmax,
+                y1: s.height - 0.5 * dmax,
+            },
+            scn.density,
+            scn.mass_model,
+            scn.fill.as_ref().map_or(1, |f| f.seed),
+        )));
+    }
+    // The force network view needs each pair's force; otherwise the step skips storing it.
+    w.record_pair_forces = scn.force_network;
+    let pressure = scn.pressure.as_ref().map(|pc| {
+        w.record_wall_forces = true;
+        let walls: Vec<usize> = (0..w.walls.len())
+            .filter(|&i| w.walls.list[i].name != "gate")
+            .collect();
+        WallPressure::new(&w, walls, pc.segments, pc.thickness_m, pc.window)
+    });
+    let arch = match (scn.arch, silo) {
+        (Some(settings), Some(s)) => {
+            let (xl, xr) = s.outlet_lips();
+            let (lw, rw) = (w.walls.find("left_hopper"), w.walls.find("right_hopper"));
+            match (lw, rw) {
+                (Some(lw), Some(rw)) => Some(ArchDetector::new(
+                    Outlet {
+                        left: in_plane(xl, 0.0),
+                        right: in_plane(xr, 0.0),
+                        left_wall: w.walls.list[lw].clone(),
+                        right_wall: w.walls.list[rw].clone(),
+                    },
+                    settings,
+                    0.0,
+                )),
+                _ => None,
+            }
+        }
+        _ => None,
+    };
+    let boundaries = match (silo, w.walls.find("left_wall"), w.walls.find("right_wall")) {
+        (Some(s), Some(l), Some(r)) => OpenBoundaries::silo(s.width, s.height, (l, r)),
+        _ => OpenBoundaries::scene_box(&w),
+    };
+    Scene {
+        world: w,
+        procs,
+        pressure,
+        log: RunLog::default(),
+        arch,
+        force_network: scn.force_network,
+        overlap_mark_ratio: scn.overlap_mark_ratio,
+        boundaries,
+    }
+}
+
+impl Scene {
+    /// One step: processes before, the world's step, processes after, pressure binning.
+    pub fn step(&mut self) {
+        self.step_with(false);
+    }
+
+    /// [`Scene::step`] with the world's [`World::step_deferring_kick`]: for a step after which
+    /// nothing reads the velocities or forces before the next one.
+    pub fn step_deferring_kick(&mut self) {
+        self.step_with(true);
+    }
+
+    /// Up to `k` steps of [`Scene::step_deferring_kick`], the same run bit for bit: where every
+    /// process is quiet ([`Process::quiet_below`]), the world makes them in one go
+    /// ([`World::run_deferring`], which stops where a process would act), with the processes
+    /// called before the first and after the last, and the wall pressure binned after, step by
+    /// step, from the wall forces the world logged ([`World::record_wall_forces`]). Returns the
+    /// steps made (at least one where `k` > 0).
+    pub fn steps_deferring_kick(&mut self, k: u64) -> u64 {
+        // Quiet only if every process is (a `None` anywhere wins: not a NaN, which `max`
+        // would drop for the next process's height).
+        let below = self.procs.iter().try_fold(Real::NEG_INFINITY, |b, p| {
+            p.quiet_below(&self.world).map(|y| b.max(y))
+        });
+        if k == 0 {
+            return 0;
+        }
+        // (The pressure needs each step's wall forces: logged by the world in a job where it
+        // records them.)
+        let binned = self.pressure.is_none() || self.world.record_wall_forces;
+        let Some(below) = below.filter(|_| k > 1 && binned) else {
+            self.step_deferring_kick();
+            return 1;
+        };
+        for p in self.procs.iter_mut() {
+            p.before_step(&mut self.world, &mut self.log);
+        }
+        let t0 = self.world.time;
+        let made = self.world.run_deferring(k, below);
+        for p in self.procs.iter_mut() {
+            p.after_step(&mut self.world, &mut self.log);
+        }
+        if let Some(pr) = self.pressure.as_mut() {
+            // The steps made in one job, then one the world made alone (a single step, or
+            // the rebuild's after a job), whose wall forces are the world's own.
+            let logged = pr.accumulate_logged(&self.world, t0);
+            if (made as usize) > logged {
+                pr.accumulate(&self.world);
+            }
+        }
+        made
+    }
+
+    /// Removes the beans that left through an open boundary ([`OpenBoundaries::sweep`]).
+    pub fn sweep_boundaries(&mut self) -> usize {
+        self.boundaries.sweep(&mut self.world, &mut self.log)
+    }
+
+    fn step_with(&mut self, defer_kick: bool) {
+        for p in self.procs.iter_mut() {
+            p.before_step(&mut self.world, &mut self.log);
+        }
+        if defer_kick {
+            self.world.step_deferring_kick();
+        } else {
+            self.world.step();
+        }
+        for p in self.procs.iter_mut() {
+            p.after_step(&mut self.world, &mut self.log);
+        }
+        if let Some(pr) = self.pressure.as_mut() {
+            pr.accumulate(&self.world);
+        }
+    }
+
+    /// The whole state, for `--save-state` and resuming.
+    pub fn save_state(&self, scenario: &str) -> SavedState {
+        SavedState {
+            format: STATE_FORMAT.to_string(),
+            scenario: scenario.to_string(),
+            world: self.world.export(),
+            log: self.log.clone(),
+            processes: self.procs.iter().map(|p| p.save()).collect(),
+            pressure: self.pressure.clone(),
+        }
+    }
+
+    /// Starts this scene from the beans of a saved state (`[particles.fill] method = "state"`):
+    /// their positions, velocities, spins and contact springs, the walls' states (an open gate
+    /// stays open) and the time. The scenario's own contact laws, time step, processes,
+    /// counters and pressure measurement start afresh: the state may come from another
+    /// scenario, with other processes (a settled lattice fill, say).
+    pub fn start_from_state(&mut self, s: SavedState, scn: &Scenario) -> Result<(), String> {
+        if s.format != STATE_FORMAT {
+            return Err(format!(
+                "state format \"{}\" is not \"{STATE_FORMAT}\"",
+                s.format
+            ));
+        }
+        self.world.import(s.world)?;
+        (self.world.pp, self.world.pw, self.world.dt) = (scn.pp, scn.pw, scn.dt);
+        check_state_placement(&self.world)
+    }
+
+    /// Restores a state saved from a scene of the same scenario.
+    pub fn load_state(&mut self, s: SavedState) -> Result<(), String> {
+        if s.format != STATE_FORMAT {
+            return Err(format!(
+                "state format \"{}\" is not \"{STATE_FORMAT}\"",
+                s.format
+            ));
+        }
+        if s.processes.len() != self.procs.len() {
+            return Err(format!(
+                "the state has {} processes, this scenario {}: it was saved from another scenario ({})",
+                s.processes.len(),
+                self.procs.len(),
+                s.scenario
+            ));
+        }
+        self.world.import(s.world)?;
+        check_state_placement(&self.world)?;
+        for (p, v) in self.procs.iter_mut().zip(&s.processes) {
+            p.load(v)?;
+        }
+        self.log = s.log;
+        if let (Some(mine), Some(theirs)) = (self.pressure.as_mut(), s.pressure) {
+            *mine = theirs;
+        }
+        Ok(())
+    }
+}

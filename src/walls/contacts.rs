@@ -1,0 +1,238 @@
+//! Particle-wall contacts (paper eq. 11-17): the wall loop's view of the particles, and the
+//! contacts of one particle with the walls it may touch.
+
+use crate::contact::{contact_force, ContactLaw};
+use crate::engine::particles::{WallSpring, MAX_WALL_CONTACTS};
+use crate::engine::slots_in;
+use crate::integrate::Integrator;
+use crate::math::{ang_cross, ang_zero, tangent_torque, tangent_zero, AngVector, Real, Vector};
+use crate::parallel::SharedMut;
+use crate::walls::forces::{WallForce, WallLog};
+use crate::walls::WallPart;
+use std::ops::Range;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The wall contacts' view: for the particles near a wall in any range of slots, their contacts
+/// with the walls (eq. 11-17) into `World::wall_f`, their wall springs and, when recorded,
+/// the forces on the walls.
+#[derive(Clone, Copy)]
+pub(crate) struct WallView {
+    /// Positions (m), velocities (m/s), angular velocities (rad/s), radii (m), masses (kg):
+    /// read.
+    pub(crate) x: SharedMut<Vector>,
+    pub(crate) v: SharedMut<Vector>,
+    pub(crate) om: SharedMut<AngVector>,
+    pub(crate) radius: SharedMut<Real>,
+    pub(crate) mass: SharedMut<Real>,
+    pub(crate) ws: SharedMut<[WallSpring; MAX_WALL_CONTACTS]>,
+    pub(crate) wf: SharedMut<[WallForce; MAX_WALL_CONTACTS]>,
+    pub(crate) wall_f: SharedMut<Vector>,
+    pub(crate) wall_t: SharedMut<AngVector>,
+    pub(crate) walls: SharedMut<crate::walls::Wall>,
+    pub(crate) wall_mask: SharedMut<u64>,
+    pub(crate) wall_candidates: SharedMut<u32>,
+    /// Particle ids, for the crossing report.
+    pub(crate) id: SharedMut<u32>,
+    /// Where a wall crossing is reported ([`World::crossing`]).
+    pub(crate) crossing: SharedMut<AtomicU64>,
+    pub(crate) law: ContactLaw,
+    pub(crate) integ: Integrator,
+    /// Time step (s).
+    pub(crate) dt: Real,
+    pub(crate) record: bool,
+}
+
+impl WallView {
+    /// Appends the wall-force records of the candidates among the slots `r`, in slot order and
+    /// without the empty ones, to `out` as one more step.
+    ///
+    /// # Safety
+    /// No other thread may write the slots `r` of the records meanwhile.
+    pub(crate) unsafe fn log(&self, r: Range<usize>, out: &mut WallLog) {
+        for &i in slots_in(self.wall_candidates.all(), r) {
+            let i = i as usize;
+            out.forces
+                .extend(WallForce::live(&self.wf.get(i..i + 1)[0]).copied());
+        }
+        out.ends.push(out.forces.len());
+    }
+
+    /// The wall contacts of the candidates among the slots `r`.
+    ///
+    /// # Safety
+    /// No other thread may touch the slots `r` of the written arrays meanwhile, nor write the
+    /// particles' positions, velocities, angular velocities, radii or masses.
+    pub(crate) unsafe fn run(&self, r: Range<usize>) {
+        let cand = slots_in(self.wall_candidates.all(), r);
+        let (x, v, om) = (self.x.all(), self.v.all(), self.om.all());
+        let (radius, mass, walls, mask) = (
+            self.radius.all(),
+            self.mass.all(),
+            self.walls.all(),
+            self.wall_mask.all(),
+        );
+        for &i in cand {
+            let i = i as usize;
+            if mask[i] == 0 {
+                // (Its wall springs and forces were cleared when the mask was made.)
+                continue;
+            }
+            let rec = if self.record {
+                Some(&mut self.wf.range(i..i + 1)[0])
+            } else {
+                None
+            };
+            let (fw, tw, crossed) = wall_contacts(
+                walls,
+                mask[i],
+                &self.law,
+                &x[i],
+                &v[i],
+                om[i],
+                radius[i],
+                mass[i],
+                &mut self.ws.range(i..i + 1)[0],
+                self.dt,
+                self.integ,
+                rec,
+            );
+            if let Some(w) = crossed {
+                flag_crossing(&self.crossing.all()[0], self.id.all()[i], w);
+            }
+            self.wall_f.range(i..i + 1)[0] = fw;
+            self.wall_t.range(i..i + 1)[0] = tw;
+        }
+    }
+}
+
+/// Wall contacts of one particle (paper eq. 11-17) with the walls of `mask`. Returns the
+/// force on the particle and the torque, updates the particle's wall springs, and writes the
+/// forces on the walls to `rec` when the pressure is recorded.
+///
+/// Corner rule: where two walls meet, a particle touching the shared end point of one wall
+/// and the middle of the other feels only the middle contact, and two end contacts at the same
+/// point count once; otherwise a polyline's joints would push twice.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn wall_contacts(
+    walls: &[crate::walls::Wall],
+    mask: u64,
+    law: &ContactLaw,
+    x: &Vector,
+    v: &Vector,
+    omega: AngVector,
+    r: Real,
+    m: Real,
+    springs: &mut [WallSpring; MAX_WALL_CONTACTS],
+    dt: Real,
+    integ: Integrator,
+    rec: Option<&mut [WallForce; MAX_WALL_CONTACTS]>,
+) -> (Vector, AngVector, Option<usize>) {
+    let mut hits = [(0usize, None); MAX_WALL_CONTACTS];
+    let mut nh = 0;
+    for (w, wall) in walls.iter().enumerate() {
+        if w < 64 && mask & (1 << w) == 0 || !wall.active {
+            continue;
+        }
+        let h = wall.closest(x);
+        if h.dist < r && nh < MAX_WALL_CONTACTS {
+            hits[nh] = (w, Some(h));
+            nh += 1;
+        }
+    }
+    let mut f = Vector::zeros();
+    let mut t = ang_zero();
+    if nh == 0 {
+        if springs[0].wall != u32::MAX {
+            *springs = [WallSpring::NONE; MAX_WALL_CONTACTS];
+        }
+        if let Some(rec) = rec {
+            *rec = [WallForce::NONE; MAX_WALL_CONTACTS];
+        }
+        return (f, t, None);
+    }
+    // Tunnelling: with velocity Verlet the centre before this step's drift was x - v dt; a
+    // centre that went through the middle of a wall since lies just beyond it now (a hit).
+    let mut crossed = None;
+    if integ.is_verlet() {
+        let before = x - v * dt;
+        for &(w, h) in &hits[..nh] {
+            if h.is_some_and(|h| h.part == WallPart::Face) && walls[w].crossed(&before, x) {
+                crossed = Some(w);
+                break;
+            }
+        }
+    }
+    // The old springs, copied whole (stored a step ago), while the new ones are written in
+    // place field by field: an array built on the stack and copied whole was read back with
+    // wider loads than its stores, which cannot forward (13 % of the wall contacts' time).
+    let old = *springs;
+    let mut rec = rec;
+    let mut no = 0;
+    for a in 0..nh {
+        let (w, h) = (hits[a].0, hits[a].1.unwrap());
+        let wall = &walls[w];
+        if wall.end_is_shared(h.part) {
+            let pt = wall.end_point(h.part).unwrap();
+            let mut skip = false;
+            for (b, hit) in hits.iter().enumerate().take(nh) {
+                if b == a {
+                    continue;
+                }
+                let hb = hit.1.unwrap();
+                let other = &walls[hit.0];
+                let same_vertex = other
+                    .end_point(hb.part)
+                    .is_some_and(|q| (q - pt).norm() < 1e-12);
+                // Drop this end if the other wall has a middle contact, or the same vertex
+                // was already taken by an earlier hit.
+                if hb.part == WallPart::Face && other.has_vertex(&pt) || (same_vertex && b < a) {
+                    skip = true;
+                    break;
+                }
+            }
+            if skip {
+                continue;
+            }
+        }
+        let mut spring = old
+            .iter()
+            .find(|s| s.wall == w as u32)
+            .map(|s| s.spring)
+            .unwrap_or_else(tangent_zero);
+        // Eq. 15-16: overlap; eq. 17: relative velocity of the contact point.
+        let overlap = r - h.dist;
+        let vc = v + ang_cross(omega, &(-h.n * r)) - wall.vel;
+        let eta = integ.effective_eta(law.eta(m), m, dt);
+        let cf = contact_force(law, &h.n, overlap, &vc, eta, &mut spring, dt);
+        f += cf.force;
+        t += tangent_torque(cf.ft, &h.n) * r;
+        springs[no] = WallSpring {
+            wall: w as u32,
+            spring,
+        };
+        if let Some(rec) = rec.as_mut() {
+            rec[no] = WallForce {
+                wall: w as u32,
+                s: h.s,
+                force: -cf.force,
+                normal: cf.force.dot(&h.n),
+                shear: -cf.force.dot(&wall.direction()),
+            };
+        }
+        no += 1;
+    }
+    for k in no..MAX_WALL_CONTACTS {
+        springs[k] = WallSpring::NONE;
+        if let Some(rec) = rec.as_mut() {
+            rec[k] = WallForce::NONE;
+        }
+    }
+    (f, t, crossed)
+}
+
+/// Records the crossing of wall `wall` by particle `id` in `flag` unless one is recorded.
+pub(crate) fn flag_crossing(flag: &AtomicU64, id: u32, wall: usize) {
+    let v = (id as u64 + 1) << 32 | wall as u64;
+    let _ = flag.compare_exchange(0, v, Ordering::Relaxed, Ordering::Relaxed);
+}
