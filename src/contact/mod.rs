@@ -1,11 +1,11 @@
 //! The paper's contact law (eq. 4-17), split the LAMMPS GRANULAR way into a normal sub-model
-//! ([`normal`]), a tangential sub-model ([`tangential`]) and a damping convention ([`damping`]).
+//! ([`normal`]), a tangential sub-model ([`tangential`]) and a damping convention ([`damping`]),
+//! and written once: [`force`] is generic over [`Lane`]s, so the pair kernel's SIMD paths, its
+//! scalar path and the wall contacts all run the same formulas (a new force term is one edit
+//! here). [`contact_force`] is the one-contact form the wall contacts call.
 //!
 //! A [`ContactLaw`] holds the parameters of one contact type (particle-particle or
-//! particle-wall, Table 1's two columns). The per-contact kinematics shared by both types live
-//! in [`contact_force`]: given the unit normal, the overlap, the relative velocity of the
-//! contact points and the stored tangential spring, it returns the force on the first body and
-//! updates the spring in place.
+//! particle-wall, Table 1's two columns).
 
 pub mod damping;
 pub mod normal;
@@ -13,7 +13,11 @@ pub mod tangential;
 
 pub use damping::Damping;
 
-use crate::math::{tangent_of, tangent_vector, tangent_zero, Real, Tangent, Vector};
+use crate::math::lanes::Lane;
+use crate::math::{
+    l_tangent_of, l_tangent_of_scalar, l_tangent_scalar, l_tangent_vector, l_tangent_zero,
+    LTangent, LVector, Real, Tangent, Vector,
+};
 
 /// Parameters of one contact type (Table 1: particle-particle or particle-wall column).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -42,7 +46,103 @@ impl ContactLaw {
     }
 }
 
-/// Result of one contact evaluation.
+/// A contact law's parameters in every lane, made once per loop.
+#[derive(Clone, Copy, Debug)]
+pub struct LawLanes<L> {
+    /// Normal stiffness k_n (N/m).
+    pub kn: L,
+    /// Tangential stiffness k_s (N/m).
+    pub ks: L,
+    /// Friction coefficient mu (-).
+    pub mu: L,
+    /// 1 / k_s (m/N).
+    pub ks_inv: L,
+    /// Time step (s).
+    pub dt: L,
+    /// Whether the tangential sub-model runs ([`ContactLaw::has_friction`]).
+    pub friction: bool,
+}
+
+impl<L: Lane> LawLanes<L> {
+    /// The parameters of `law` at the time step `dt` (s).
+    #[inline(always)]
+    pub fn new(law: &ContactLaw, dt: Real) -> Self {
+        LawLanes {
+            kn: L::splat(law.kn),
+            ks: L::splat(law.ks),
+            mu: L::splat(law.mu),
+            ks_inv: L::splat(1.0 / law.ks),
+            dt: L::splat(dt),
+            friction: law.has_friction(),
+        }
+    }
+}
+
+/// What the law needs to know of a contact, per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics<L> {
+    /// Unit normal from body 2 (or the wall) towards body 1.
+    pub n: LVector<L>,
+    /// delta_n >= 0 (m), eq. 5 / eq. 15-16.
+    pub overlap: L,
+    /// Normal relative velocity of the contact points, `v_rel . n` (m/s).
+    pub vn: L,
+    /// Tangential relative velocity of the contact points (m/s).
+    pub vt: LTangent<L>,
+}
+
+impl<L: Lane> Kinematics<L> {
+    /// The kinematics of contacts with normals `n`, overlaps `overlap` (m) and relative
+    /// velocities of their contact points `v_rel` (m/s, eq. 7 / eq. 17).
+    #[inline(always)]
+    pub fn new(n: LVector<L>, overlap: L, v_rel: &LVector<L>) -> Self {
+        Kinematics {
+            n,
+            overlap,
+            vn: v_rel.dot(&n),
+            vt: l_tangent_of(v_rel, &n),
+        }
+    }
+}
+
+/// Result of a contact evaluation, per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct LawForce<L> {
+    /// Total contact force on body 1 (N).
+    pub force: LVector<L>,
+    /// Normal force magnitude along `n` (N); positive is repulsive.
+    pub fn_: L,
+    /// Tangential force on body 1 (N), in the tangent plane of `n`.
+    pub ft: LTangent<L>,
+    /// The tangential spring after the step (m).
+    pub spring: LTangent<L>,
+}
+
+/// The force on body 1 of contacts (paper eq. 4, 6, 8-10 for pairs; eq. 11, 13-17 for walls),
+/// `eta` their absolute normal damping (N s/m) and `spring` their tangential springs (m), per
+/// lane.
+#[inline(always)]
+pub fn force<L: Lane>(
+    law: &LawLanes<L>,
+    k: &Kinematics<L>,
+    eta: L,
+    spring: LTangent<L>,
+) -> LawForce<L> {
+    let fn_ = normal::spring_dashpot(law.kn, eta, k.overlap, k.vn);
+    let (ft, spring) = if law.friction {
+        tangential::spring_coulomb(law, fn_, &k.n, k.vt, spring)
+    } else {
+        (l_tangent_zero(), spring)
+    };
+    LawForce {
+        force: k.n.scale(fn_).plus(&l_tangent_vector(ft, &k.n)),
+        fn_,
+        ft,
+        spring,
+    }
+}
+
+/// Result of one contact evaluation ([`contact_force`]).
 #[derive(Clone, Copy, Debug)]
 pub struct ContactForce {
     /// Total contact force on the first body (N).
@@ -53,14 +153,9 @@ pub struct ContactForce {
     pub ft: Tangent,
 }
 
-/// Force on body 1 of a contact (paper eq. 4, 6, 8-10 for pairs; eq. 11, 13-17 for walls).
-///
-/// - `n`: unit normal pointing from body 2 (or the wall) towards body 1;
-/// - `overlap`: delta_n >= 0 (m), eq. 5 / eq. 15-16;
-/// - `v_rel`: velocity of body 1's contact point relative to body 2's (m/s), eq. 7 / eq. 17;
-/// - `eta`: absolute normal damping (N s/m) of this contact;
-/// - `spring`: the tangential spring (m), carried between steps and updated here;
-/// - `dt`: time step (s).
+/// [`force`] for one contact: `n` the unit normal towards body 1, `overlap` (m), `v_rel` the
+/// velocity of body 1's contact point relative to body 2's (m/s), `eta` (N s/m), `spring` the
+/// tangential spring (m) carried between steps and updated here, `dt` the time step (s).
 #[inline(always)]
 pub fn contact_force(
     law: &ContactLaw,
@@ -71,16 +166,17 @@ pub fn contact_force(
     spring: &mut Tangent,
     dt: Real,
 ) -> ContactForce {
-    let vn = v_rel.dot(n);
-    let fn_ = normal::spring_dashpot(law.kn, eta, overlap, vn);
-    let ft = if law.has_friction() {
-        tangential::spring_coulomb(law.ks, law.mu, fn_, n, tangent_of(v_rel, n), spring, dt)
-    } else {
-        tangent_zero()
-    };
+    let k = Kinematics::new(LVector::of(n), overlap, &LVector::of(v_rel));
+    let c = force(
+        &LawLanes::new(law, dt),
+        &k,
+        eta,
+        l_tangent_of_scalar(*spring),
+    );
+    *spring = l_tangent_scalar(c.spring);
     ContactForce {
-        force: n * fn_ + tangent_vector(ft, n),
-        fn_,
-        ft,
+        force: c.force.vector(),
+        fn_: c.fn_,
+        ft: l_tangent_scalar(c.ft),
     }
 }

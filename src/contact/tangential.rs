@@ -9,33 +9,36 @@
 //! offer that reading. When |k_s delta_s| exceeds mu |F_n| the contact slips (eq. 8-9): the force
 //! is capped at mu |F_n| and the spring is rescaled to the cap, as LAMMPS does.
 //!
-//! The spring is a [`Tangent`]: in 2-D a signed length along the contact tangent (it turns with
-//! the contact, as LAMMPS's projected-and-rescaled vector does, without a square root); in 3-D a
-//! vector kept in the tangent plane by [`crate::math::tangent_rotate`].
+//! The spring is a [`crate::math::Tangent`]: in 2-D a signed length along the contact tangent
+//! (it turns with the contact, as LAMMPS's projected-and-rescaled vector does, without a square
+//! root); in 3-D a vector kept in the tangent plane by [`crate::math::l_tangent_rotate`].
 
-use crate::math::{tangent_cap, tangent_rotate, Real, Tangent, Vector};
+use super::LawLanes;
+use crate::math::lanes::Lane;
+use crate::math::{
+    l_tangent_add, l_tangent_cap, l_tangent_neg, l_tangent_rotate, l_tangent_scale,
+    l_tangent_select, LTangent, LVector,
+};
 
-/// Tangential force on body 1 (N), as a [`Tangent`], and the updated spring `spring` (m).
+/// Tangential force on body 1 (N) and the updated spring (m), per lane.
 ///
 /// `vt` is the tangential relative velocity of the contact points (m/s), `fn_` the normal force
 /// (N) and `n` the unit normal. The spring is first turned into the current tangent plane
-/// (length kept), then advanced by `vt dt`.
+/// (length kept), then advanced by `vt dt`; the trial force `-k_s s` is capped at `mu |F_n|`
+/// (eq. 9), and a slipping spring set to the cap, `-F_s / k_s` (a product with `1 / k_s`).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn spring_coulomb(
-    ks: Real,
-    mu: Real,
-    fn_: Real,
-    n: &Vector,
-    vt: Tangent,
-    spring: &mut Tangent,
-    dt: Real,
-) -> Tangent {
-    let s = tangent_rotate(*spring, n) + vt * dt;
-    // Slip: eq. 9, F_s = mu |F_n| in the direction of the trial force; spring at the cap,
-    // -F_s / k_s, as a product with 1 / k_s (within an ulp of the quotient; the pair loop's
-    // vector division cost 6 % of it, and the compiler hoists the reciprocal out of loops).
-    let (ft, slip) = tangent_cap(-s * ks, mu * fn_.abs());
-    *spring = if slip { -ft * (1.0 / ks) } else { s };
-    ft
+pub fn spring_coulomb<L: Lane>(
+    law: &LawLanes<L>,
+    fn_: L,
+    n: &LVector<L>,
+    vt: LTangent<L>,
+    spring: LTangent<L>,
+) -> (LTangent<L>, LTangent<L>) {
+    let s = l_tangent_add(l_tangent_rotate(spring, n), l_tangent_scale(vt, law.dt));
+    let (ft, slip) = l_tangent_cap(
+        l_tangent_scale(l_tangent_neg(s), law.ks),
+        law.mu * fn_.abs(),
+    );
+    let at_cap = l_tangent_scale(l_tangent_neg(ft), law.ks_inv);
+    (ft, l_tangent_select(slip, at_cap, s))
 }

@@ -2,6 +2,7 @@
 //! makes every listed pair's contact force ([`kernel`]), and the pair loop's view of the world
 //! ([`view`]).
 
+pub(crate) mod block;
 pub mod grid;
 pub mod kernel;
 pub mod view;

@@ -1,11 +1,14 @@
 //! Particle-wall contacts (paper eq. 11-17): the wall loop's view of the particles, and the
 //! contacts of one particle with the walls it may touch.
 
-use crate::contact::{contact_force, ContactLaw};
+use crate::contact::{force, ContactForce, ContactLaw, Kinematics, LawLanes};
 use crate::engine::particles::{WallSpring, MAX_WALL_CONTACTS};
 use crate::engine::slots_in;
 use crate::integrate::Integrator;
-use crate::math::{ang_cross, ang_zero, tangent_torque, tangent_zero, AngVector, Real, Vector};
+use crate::math::{
+    ang_cross, ang_zero, l_tangent_of_scalar, l_tangent_scalar, tangent_torque, tangent_zero,
+    AngVector, LVector, Real, Vector,
+};
 use crate::parallel::SharedMut;
 use crate::walls::forces::{WallForce, WallLog};
 use crate::walls::WallPart;
@@ -71,6 +74,7 @@ impl WallView {
             self.walls.all(),
             self.wall_mask.all(),
         );
+        let lanes = LawLanes::new(&self.law, self.dt);
         for &i in cand {
             let i = i as usize;
             if mask[i] == 0 {
@@ -86,6 +90,7 @@ impl WallView {
                 walls,
                 mask[i],
                 &self.law,
+                &lanes,
                 &x[i],
                 &v[i],
                 om[i],
@@ -118,6 +123,7 @@ pub(crate) fn wall_contacts(
     walls: &[crate::walls::Wall],
     mask: u64,
     law: &ContactLaw,
+    lanes: &LawLanes<Real>,
     x: &Vector,
     v: &Vector,
     omega: AngVector,
@@ -204,7 +210,14 @@ pub(crate) fn wall_contacts(
         let overlap = r - h.dist;
         let vc = v + ang_cross(omega, &(-h.n * r)) - wall.vel;
         let eta = integ.effective_eta(law.eta(m), m, dt);
-        let cf = contact_force(law, &h.n, overlap, &vc, eta, &mut spring, dt);
+        let k = Kinematics::new(LVector::of(&h.n), overlap, &LVector::of(&vc));
+        let c = force(lanes, &k, eta, l_tangent_of_scalar(spring));
+        spring = l_tangent_scalar(c.spring);
+        let cf = ContactForce {
+            force: c.force.vector(),
+            fn_: c.fn_,
+            ft: l_tangent_scalar(c.ft),
+        };
         f += cf.force;
         t += tangent_torque(cf.ft, &h.n) * r;
         springs[no] = WallSpring {

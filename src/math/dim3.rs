@@ -1,0 +1,472 @@
+//! The 3-D aliases: positions, angular quantities and tangential springs as 3-vectors.
+
+use super::lanes::Lane;
+use super::Real;
+/// Spatial dimension of this build.
+pub const DIM: usize = 3;
+/// A position, velocity or force vector.
+pub type Vector = nalgebra::Vector3<Real>;
+/// An angular quantity (rotation vector, angular velocity, torque).
+pub type AngVector = nalgebra::Vector3<Real>;
+
+/// `w x r`.
+#[inline(always)]
+pub fn ang_cross(w: AngVector, r: &Vector) -> Vector {
+    w.cross(r)
+}
+
+/// `r x f`.
+#[inline(always)]
+pub fn cross(r: &Vector, f: &Vector) -> AngVector {
+    r.cross(f)
+}
+
+/// The zero angular vector.
+#[inline(always)]
+pub fn ang_zero() -> AngVector {
+    AngVector::zeros()
+}
+
+/// Squared norm of an angular vector.
+#[inline(always)]
+pub fn ang_norm_squared(w: AngVector) -> Real {
+    w.norm_squared()
+}
+
+/// Builds a vector from a slice of `DIM` components.
+pub fn vector_from_slice(s: &[Real]) -> Vector {
+    Vector::new(s[0], s[1], s[2])
+}
+
+/// The up axis: z (a silo's axis).
+pub const UP: usize = 2;
+
+/// The zero vector, as a constant.
+pub const ZERO: Vector = Vector::new(0.0, 0.0, 0.0);
+
+/// The point at `x` across and `up` above the origin of the vertical x-z plane, where a
+/// 2-D scene's plane lies in 3-D: (x, 0, up).
+#[inline]
+pub fn in_plane(x: Real, up: Real) -> Vector {
+    Vector::new(x, 0.0, up)
+}
+
+/// The position of a point for the snapshots (m).
+#[inline]
+pub fn project(v: &Vector) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// Builds an angular vector from three components.
+pub fn ang_from_slice(s: &[Real]) -> AngVector {
+    AngVector::new(s[0], s[1], s[2])
+}
+
+/// Number of components of an angular vector.
+pub const ANG_DIM: usize = 3;
+
+/// A tangential contact spring (m) or force (N): a vector in the tangent plane.
+pub type Tangent = Vector;
+
+/// The zero tangent, as a constant.
+pub const TANGENT_ZERO: Tangent = Vector::new(0.0, 0.0, 0.0);
+
+/// The zero tangent.
+#[inline(always)]
+pub fn tangent_zero() -> Tangent {
+    Vector::zeros()
+}
+
+/// Tangential part of `v` for the contact normal `n` (unit): `v - n (v . n)`.
+#[inline(always)]
+pub fn tangent_of(v: &Vector, n: &Vector) -> Tangent {
+    v - n * v.dot(n)
+}
+
+/// The stored spring projected into the current tangent plane, its length kept
+/// (LAMMPS gran/hooke/history).
+#[inline(always)]
+pub fn tangent_rotate(s: Tangent, n: &Vector) -> Tangent {
+    let len2 = s.norm_squared();
+    if len2 == 0.0 {
+        return s;
+    }
+    let proj = s - n * s.dot(n);
+    let p2 = proj.norm_squared();
+    if p2 > 0.0 {
+        proj * (len2 / p2).sqrt()
+    } else {
+        Vector::zeros()
+    }
+}
+
+/// The tangent as a vector.
+#[inline(always)]
+pub fn tangent_vector(s: Tangent, _n: &Vector) -> Vector {
+    s
+}
+
+/// Squared length of a tangent.
+#[inline(always)]
+pub fn tangent_norm_squared(s: Tangent) -> Real {
+    s.norm_squared()
+}
+
+/// The same tangent seen from the other body: the vector flips.
+#[inline(always)]
+pub fn tangent_reversed(s: Tangent) -> Tangent {
+    -s
+}
+
+/// The tangent capped at length `cap` (>= 0), and whether the cap applied.
+#[inline(always)]
+pub fn tangent_cap(ft: Tangent, cap: Real) -> (Tangent, bool) {
+    let f2 = ft.norm_squared();
+    if f2 > cap * cap {
+        (ft * (cap / f2.sqrt()), true)
+    } else {
+        (ft, false)
+    }
+}
+
+/// Torque per unit lever length, `(-n) x f_t`.
+#[inline(always)]
+pub fn tangent_torque(ft: Tangent, n: &Vector) -> AngVector {
+    (-n).cross(&ft)
+}
+
+// ---------------------------------------------------------------- lanes ----
+// The same quantities for several contacts at once (see `super::lanes`): lane l of each
+// component is contact l's. The contact law is written against these.
+
+/// A vector of lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct LVector<L> {
+    /// x components.
+    pub x: L,
+    /// y components.
+    pub y: L,
+    /// z components.
+    pub z: L,
+}
+
+/// An angular quantity of lanes: a vector in 3-D.
+pub type LAng<L> = LVector<L>;
+
+/// A tangential spring or force of lanes: a vector in the tangent plane in 3-D.
+pub type LTangent<L> = LVector<L>;
+
+/// The columns of a [`crate::pairs::kernel::PairSum`] record, in groups of four reals:
+/// (f_x, f_y, f_z, t_x) and (t_y, t_z, 0, 0) in 3-D.
+pub const SUM_GROUPS: usize = 2;
+
+impl<L: Lane> LVector<L> {
+    /// `v` in every lane.
+    #[inline(always)]
+    pub fn splat(v: &Vector) -> Self {
+        LVector {
+            x: L::splat(v.x),
+            y: L::splat(v.y),
+            z: L::splat(v.z),
+        }
+    }
+    /// Zero.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        LVector {
+            x: L::zero(),
+            y: L::zero(),
+            z: L::zero(),
+        }
+    }
+    /// Dot product, `x x' + y y' + z z'` (nalgebra's order).
+    #[inline(always)]
+    pub fn dot(&self, o: &Self) -> L {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    /// Cross product.
+    #[inline(always)]
+    pub fn cross(&self, o: &Self) -> Self {
+        LVector {
+            x: self.y * o.z - self.z * o.y,
+            y: self.z * o.x - self.x * o.z,
+            z: self.x * o.y - self.y * o.x,
+        }
+    }
+    /// Each component times `s`.
+    #[inline(always)]
+    pub fn scale(&self, s: L) -> Self {
+        LVector {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+    /// Component-wise sum.
+    #[inline(always)]
+    pub fn plus(&self, o: &Self) -> Self {
+        LVector {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+    /// Component-wise difference.
+    #[inline(always)]
+    pub fn minus(&self, o: &Self) -> Self {
+        LVector {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+    /// The negated vector.
+    #[inline(always)]
+    pub fn neg(&self) -> Self {
+        LVector {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+        }
+    }
+    /// Each component kept where `m`, +0 elsewhere.
+    #[inline(always)]
+    pub fn keep(&self, m: L::Mask) -> Self {
+        LVector {
+            x: L::keep(m, self.x),
+            y: L::keep(m, self.y),
+            z: L::keep(m, self.z),
+        }
+    }
+    /// `m ? a : b`, component by component.
+    #[inline(always)]
+    pub fn select(m: L::Mask, a: &Self, b: &Self) -> Self {
+        LVector {
+            x: L::select(m, a.x, b.x),
+            y: L::select(m, a.y, b.y),
+            z: L::select(m, a.z, b.z),
+        }
+    }
+    /// The vectors of the array `base` at the slots `idx`.
+    ///
+    /// # Safety
+    /// Every slot must index the array.
+    #[inline(always)]
+    pub unsafe fn gather(base: *const Vector, idx: &L::Idx) -> Self {
+        let b = base as *const Real;
+        LVector {
+            x: L::gather_strided(b, 3, idx),
+            y: L::gather_strided(b.add(1), 3, idx),
+            z: L::gather_strided(b.add(2), 3, idx),
+        }
+    }
+    /// Stores lane `l` to `base[idx[l]]`.
+    ///
+    /// # Safety
+    /// Every slot must index the array.
+    #[inline(always)]
+    pub unsafe fn scatter(&self, base: *mut Vector, idx: &L::Idx) {
+        let b = base as *mut Real;
+        let wide = L::idx(|l| 3 * idx[l]);
+        self.x.scatter(b, &wide);
+        self.y.scatter(b.add(1), &wide);
+        self.z.scatter(b.add(2), &wide);
+    }
+    /// Lane `l` as a vector, for `l < L::WIDTH`.
+    #[inline(always)]
+    pub fn lanes(&self) -> [Vector; 8] {
+        let (mut x, mut y, mut z) = ([0.0; 8], [0.0; 8], [0.0; 8]);
+        // SAFETY: eight reals hold any lane count up to eight.
+        unsafe {
+            self.x.store(x.as_mut_ptr());
+            self.y.store(y.as_mut_ptr());
+            self.z.store(z.as_mut_ptr());
+        }
+        std::array::from_fn(|l| Vector::new(x[l], y[l], z[l]))
+    }
+}
+
+impl LVector<Real> {
+    /// The one-lane vector of `v`.
+    #[inline(always)]
+    pub fn of(v: &Vector) -> Self {
+        LVector {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+        }
+    }
+    /// As a vector.
+    #[inline(always)]
+    pub fn vector(&self) -> Vector {
+        Vector::new(self.x, self.y, self.z)
+    }
+}
+
+/// `w x r`.
+#[inline(always)]
+pub fn l_ang_cross<L: Lane>(w: LAng<L>, r: &LVector<L>) -> LVector<L> {
+    w.cross(r)
+}
+
+/// The angular quantities of the array `base` at the slots `idx`.
+///
+/// # Safety
+/// Every slot must index the array.
+#[inline(always)]
+pub unsafe fn l_gather_ang<L: Lane>(base: *const AngVector, idx: &L::Idx) -> LAng<L> {
+    LVector::gather(base, idx)
+}
+
+/// Tangential part of `v` for the unit normals `n`: `v - n (v . n)`.
+#[inline(always)]
+pub fn l_tangent_of<L: Lane>(v: &LVector<L>, n: &LVector<L>) -> LTangent<L> {
+    v.minus(&n.scale(v.dot(n)))
+}
+
+/// The stored springs projected into the current tangent planes, their lengths kept (LAMMPS
+/// gran/hooke/history); a spring of zero length, or at right angles to its plane, is zero.
+#[inline(always)]
+pub fn l_tangent_rotate<L: Lane>(s: LTangent<L>, n: &LVector<L>) -> LTangent<L> {
+    let len2 = s.dot(&s);
+    let proj = s.minus(&n.scale(s.dot(n)));
+    let p2 = proj.dot(&proj);
+    let ok = p2.gt(L::zero());
+    let k = (len2 / p2).sqrt();
+    proj.scale(k).keep(ok)
+}
+
+/// The tangents as vectors: themselves in 3-D.
+#[inline(always)]
+pub fn l_tangent_vector<L: Lane>(s: LTangent<L>, _n: &LVector<L>) -> LVector<L> {
+    s
+}
+
+/// The tangents capped at lengths `cap` (>= 0), and where the cap applied.
+#[inline(always)]
+pub fn l_tangent_cap<L: Lane>(ft: LTangent<L>, cap: L) -> (LTangent<L>, L::Mask) {
+    let f2 = ft.dot(&ft);
+    let slip = f2.gt(cap * cap);
+    let scaled = ft.scale(cap / f2.sqrt());
+    (LVector::select(slip, &scaled, &ft), slip)
+}
+
+/// Torques per unit lever length, `(-n) x f_t`.
+#[inline(always)]
+pub fn l_tangent_torque<L: Lane>(ft: LTangent<L>, n: &LVector<L>) -> LAng<L> {
+    n.neg().cross(&ft)
+}
+
+/// `m ? a : b` for tangents.
+#[inline(always)]
+pub fn l_tangent_select<L: Lane>(m: L::Mask, a: LTangent<L>, b: LTangent<L>) -> LTangent<L> {
+    LVector::select(m, &a, &b)
+}
+
+/// Tangents kept where `m`, zero elsewhere.
+#[inline(always)]
+pub fn l_tangent_keep<L: Lane>(m: L::Mask, s: LTangent<L>) -> LTangent<L> {
+    s.keep(m)
+}
+
+/// Angular quantities kept where `m`, zero elsewhere.
+#[inline(always)]
+pub fn l_ang_keep<L: Lane>(m: L::Mask, a: LAng<L>) -> LAng<L> {
+    a.keep(m)
+}
+
+/// Angular quantities times `s`.
+#[inline(always)]
+pub fn l_ang_scale<L: Lane>(a: LAng<L>, s: L) -> LAng<L> {
+    a.scale(s)
+}
+
+/// The springs of pairs `k .. k + WIDTH` of the array `base`.
+///
+/// # Safety
+/// The pairs must index the array.
+#[inline(always)]
+pub unsafe fn l_load_tangents<L: Lane>(base: *const Tangent, k: usize) -> LTangent<L> {
+    LVector::gather(base, &L::idx(|l| k + l))
+}
+
+/// Stores the springs of pairs `k .. k + WIDTH`.
+///
+/// # Safety
+/// As [`l_load_tangents`].
+#[inline(always)]
+pub unsafe fn l_store_tangents<L: Lane>(s: LTangent<L>, base: *mut Tangent, k: usize) {
+    s.scatter(base, &L::idx(|l| k + l))
+}
+
+/// The springs of the pairs `idx`.
+///
+/// # Safety
+/// As [`l_load_tangents`].
+#[inline(always)]
+pub unsafe fn l_gather_tangents<L: Lane>(base: *const Tangent, idx: &L::Idx) -> LTangent<L> {
+    LVector::gather(base, idx)
+}
+
+/// Stores the springs of the pairs `idx`, in lane order.
+///
+/// # Safety
+/// As [`l_load_tangents`].
+#[inline(always)]
+pub unsafe fn l_scatter_tangents<L: Lane>(s: LTangent<L>, base: *mut Tangent, idx: &L::Idx) {
+    s.scatter(base, idx)
+}
+
+/// The sum record columns of a force `f` and a torque `t`, in groups of four.
+#[inline(always)]
+pub fn l_sum_columns<L: Lane>(f: &LVector<L>, t: LAng<L>) -> [[L; 4]; SUM_GROUPS] {
+    [[f.x, f.y, f.z, t.x], [t.y, t.z, L::zero(), L::zero()]]
+}
+
+/// One lane's tangent out of a lanes' tangent (the scalar path's spring).
+#[inline(always)]
+pub fn l_tangent_scalar(s: LTangent<Real>) -> Tangent {
+    s.vector()
+}
+
+/// A tangent as one lane.
+#[inline(always)]
+pub fn l_tangent_of_scalar(s: Tangent) -> LTangent<Real> {
+    LVector::of(&s)
+}
+
+/// One lane's angular quantity out of a lanes' one.
+#[inline(always)]
+pub fn l_ang_scalar(a: LAng<Real>) -> AngVector {
+    a.vector()
+}
+
+/// `a + b` for tangents.
+#[inline(always)]
+pub fn l_tangent_add<L: Lane>(a: LTangent<L>, b: LTangent<L>) -> LTangent<L> {
+    a.plus(&b)
+}
+
+/// `a k` for tangents.
+#[inline(always)]
+pub fn l_tangent_scale<L: Lane>(a: LTangent<L>, k: L) -> LTangent<L> {
+    a.scale(k)
+}
+
+/// `-a` for tangents.
+#[inline(always)]
+pub fn l_tangent_neg<L: Lane>(a: LTangent<L>) -> LTangent<L> {
+    a.neg()
+}
+
+/// The zero tangent.
+#[inline(always)]
+pub fn l_tangent_zero<L: Lane>() -> LTangent<L> {
+    LVector::zero()
+}
+
+/// `a + b` for angular quantities.
+#[inline(always)]
+pub fn l_ang_add<L: Lane>(a: LAng<L>, b: LAng<L>) -> LAng<L> {
+    a.plus(&b)
+}
