@@ -520,9 +520,9 @@ pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming>
     }
 }
 
-/// What `siloflow bench host` measures of the machine, to read the speed figures by: the same
-/// 2-core machine kind has given the reference scene from 4.7e7 to 1.05e8 particle-steps/s on 2
-/// threads within one day, and these say which of its parts changed.
+/// What `siloflow bench host` measures of the machine, to read the speed figures by: a shared
+/// host's speed can change by a factor of two within a day, and these say which of its parts
+/// changed.
 #[derive(Clone, Copy, Debug)]
 pub struct HostProbe {
     /// Round trip of one cache line between two threads (ns): both cores in one cache complex

@@ -352,8 +352,7 @@ fn run(scn: Scenario, args: RunArgs, out: &Path) -> i32 {
     let threads = args.threads.unwrap_or(cores);
     if threads > cores {
         // The step's threads wait on each other every step: with more of them than cores the
-        // one waited for is often not running (measured: 3 threads on 2 cores ran the
-        // reference scene 8 times slower than 2).
+        // one waited for is often not running, which makes the run several times slower.
         eprintln!(
             "warning: --threads {threads} is more than the {cores} cores this machine gives: \
              the threads will wait for each other's turns; --threads {cores} runs faster"

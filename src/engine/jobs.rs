@@ -22,7 +22,7 @@ impl Drop for Count<'_> {
 
 /// Spins until `done()` holds, and returns true; false as soon as `abort` is set. After
 /// 200 us it yields the core at each look: with more threads than cores (`--threads 3` on two)
-/// the thread waited for may need it (a pure spin made such a run 50 times slower).
+/// the thread waited for may need it (a pure spin makes such a run many times slower).
 pub(crate) fn spin_until(done: &dyn Fn() -> bool, abort: &AtomicBool) -> bool {
     let mut spins = 0u32;
     let mut since: Option<std::time::Instant> = None;
@@ -115,9 +115,8 @@ impl World {
     /// Between the two, every thread needs every other's kick-drift: a particle that moved more
     /// than half the skin means a rebuild before any pair force. With two jobs the thread whose
     /// kick-drift ends first waits for the others; the threads' shares are cut to even out the
-    /// two jobs' sum ([`Balance`]), not each job, and on the reference scene one thread's
-    /// kick-drift took about 6 us (a fifth) longer than the other's while its pair loop took
-    /// as much less. Here a thread that is done with its kick-drift makes its first pair parts
+    /// two jobs' sum ([`Balance`]), not each job, so one thread's kick-drift can take
+    /// longer than the other's while its pair loop takes as much less. Here a thread that is done with its kick-drift makes its first pair parts
     /// while the others are still at theirs, each part only when all the particles it reads and
     /// all the sums it writes are this thread's own (its band lies in the thread's slots), and
     /// with that part's springs kept first. When every kick-drift is done: if a particle moved

@@ -109,8 +109,8 @@ pub struct World {
     /// Threads that run the step's loops (see [`World::set_threads`]); one by default.
     pub team: Arc<Team>,
     /// Below this many particles the step's loops run on the calling thread alone: the team's
-    /// hand-offs cost more than they share (measured: 2 beans ran 4.5x slower on 2 threads than
-    /// on 1, 1,500 beans broke even, 7,500 ran 1.8x faster). Checked at every rebuild.
+    /// hand-offs cost more than they share (a few beans run several times slower on 2 threads
+    /// than on 1; about 1,500 break even). Checked at every rebuild.
     pub parallel_min_particles: usize,
     /// Record every particle-wall force of the step in [`World::wall_forces`].
     pub record_wall_forces: bool,

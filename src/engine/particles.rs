@@ -232,7 +232,7 @@ impl Particles {
     }
 
     /// [`Particles::permute`] on a team: one parallel loop moves every field, chunk by chunk
-    /// (the neighbour-list build's spatial sort; 180 us serial per build of the reference scene).
+    /// (the neighbour-list build's spatial sort, a cost that grows with the particles).
     pub fn permute_on(&mut self, order: &[u32], spare: &mut Particles, team: &Team) {
         let n = self.len();
         assert_eq!(order.len(), n, "a permutation of every slot");

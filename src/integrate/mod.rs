@@ -308,7 +308,7 @@ fn kick_drift_body(
 
 /// The 2-D kick-drift with explicit AVX2 lanes, for CPUs without AVX-512: compiled for AVX2,
 /// the particle-by-particle loop vectorises across particles and spends its time interleaving
-/// and de-interleaving the (x, y) pairs (shuffle-bound on the Zen 2 CPUs measured here). Here
+/// and de-interleaving the (x, y) pairs (shuffle-bound). Here
 /// the linear part works on the components as they lie, two particles per vector, each
 /// particle's inverse mass repeated across its two components (one shuffle), and the report is
 /// taken from the new positions while they are in registers. The same operations in the same

@@ -1,7 +1,7 @@
 //! Four lanes of reals in an AVX2 register: the one file with the CPU's intrinsics for the
-//! contact law (see [`super::lanes`]). Loads are plain ones, lane by lane: on the AMD Zen 2 CPUs
-//! this project runs on, a gather of four doubles took about four times as long as four loads
-//! and a shuffle.
+//! contact law (see [`super::lanes`]). Loads are plain ones, lane by lane: a hardware gather of
+//! four doubles costs more than four loads and a shuffle on the CPUs measured (see
+//! docs/performance.md).
 //!
 //! An `F64x4` is made only inside code compiled with AVX2 enabled (the pair kernel's AVX2
 //! entry point, chosen at run time where the CPU has it), which is what makes its safe

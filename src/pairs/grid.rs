@@ -25,10 +25,8 @@ use crate::parallel::{SharedMut, Team};
 
 /// A listed pair whose gap at the build, |x_i - x_j| - r_i - r_j, is at least this many skins
 /// is stored after the near pairs of its part of the list (see the module text). Zero: the near
-/// pairs are the ones touching at the build. Pair loop of the settled reference scene (1 thread,
-/// lowest of 4-6 interleaved runs): a quarter of the skin 72.9 us, an eighth 70.5, a sixteenth
-/// 67.8, zero 62.2; the 20,000 reference steps (a discharge, where contacts form and break
-/// between builds) ran 9 % faster on 1 thread and 7 % on 2 with zero than with a quarter.
+/// pairs are the ones touching at the build. Zero gave the fastest pair loop of the values
+/// tried (a quarter, an eighth and a sixteenth of the skin; docs/performance.md).
 pub const FAR_GAP_OF_SKIN: Real = 0.0;
 
 const NONE: u32 = u32::MAX;

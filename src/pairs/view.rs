@@ -111,9 +111,9 @@ impl PairView {
             acc: self.acc.range(acc),
             slot0: slots.start,
         };
-        // Zero bytes are the zero record (+0.0 everywhere); this is a plain memset, where
-        // the fill of 32-byte records was a loop of 16-byte stores (4 % of a step). Skipped when
-        // the last sums were added up, which zeroed them (2 % of a step).
+        // Zero bytes are the zero record (+0.0 everywhere); this is a plain memset, where a
+        // loop of stores costs a few % of a step. Skipped when the last sums were added up,
+        // which zeroed them.
         if !self.zeroed {
             std::ptr::write_bytes(out.acc.as_mut_ptr(), 0, out.acc.len());
         }

@@ -7,17 +7,16 @@
 //! and the wall contacts of the slots from the first particle of its first part to the first
 //! particle of the next thread's first part ([`Balance::slots`]). A thread so works on the
 //! same particles in every loop of the step, whose data stay in its core's cache: moving only
-//! the wall contacts of some particles to the other thread made them about 2.5 times slower
-//! there (measured: the other core fetches those particles' data anew), and handing out the
-//! parts, wall contacts and particles in pieces to whichever thread was free (work stealing)
-//! grew the threads' summed work per step by 30 % (115 -> 149 us, instrumented run on a loaded
-//! host), more than the waits it saved.
+//! the wall contacts of some particles to the other thread made them several times slower
+//! there (the other core fetches those particles' data anew), and handing out the parts, wall
+//! contacts and particles in pieces to whichever thread was free (work stealing) grew the
+//! threads' summed work per step by more than the waits it saved (docs/performance.md).
 //!
 //! The cuts start even in parts. After every [`WINDOW`] steps the boundary between two
 //! neighbouring threads moves by one part towards the faster one when their measured times
-//! differ by more than [`MOVE_AT`] parts' time: on a host that slows one core for a while (on
-//! a loaded host the two threads' times on the reference scene differed by up to 2.4x, for
-//! seconds, either way) or as the work moves (the upper parts' contacts open as the column
+//! differ by more than [`MOVE_AT`] parts' time: on a host that slows one core for a while
+//! (a shared host can make two threads' times differ by a factor of two for seconds) or as
+//! the work moves (the upper parts' contacts open as the column
 //! dilates in a discharge), the slower thread sheds a part, and takes it back when that
 //! passes. A move changes the difference by about two parts' time, so from `MOVE_AT` = 1.5 it
 //! cannot swing back on the same times. The same idea as LAMMPS's `fix balance` (its "shift"

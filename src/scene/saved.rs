@@ -95,10 +95,8 @@ pub fn fill_cache_key(scn: &Scenario) -> String {
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
     // The state format is in the key: a new format (or engine) settles afresh. So is the
-    // settling's own revision, "settle-2": the fills that engines a61b396 to c188b9c cached
-    // for scenes without pressure switched to the production damping, opened the gate and
-    // coloured the strata up to one job (at most 64 steps) after t = 0, a process that was not
-    // quiet being masked by a later quiet one; those caches are not reused.
+    // settling's own revision, "settle-2": fills cached under an older revision (which could
+    // leave the settling's processes active for one job after t = 0) are not reused.
     for b in STATE_FORMAT.bytes().chain("|settle-2".bytes()) {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
