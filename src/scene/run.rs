@@ -16,7 +16,7 @@ use crate::measure::pressure::SegmentSummary;
 use crate::scene::guard::Guard;
 use crate::scene::process::WARNING;
 use crossbeam_channel::Sender;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -52,7 +52,7 @@ fn damping_name(d: &Damping) -> String {
 }
 
 /// Saves the settled fill to the cache once the scene reaches t = 0.
-fn save_cache(scene: &mut Scene, need: &mut Option<std::path::PathBuf>, scn: &Scenario) {
+fn save_cache(scene: &mut Scene, need: &mut Option<PathBuf>, scn: &Scenario) {
     if need.is_none() || scene.world.time < -0.5 * scn.dt {
         return;
     }
@@ -88,9 +88,47 @@ pub fn run(
     start: &StartFrom,
     tx: &Sender<Message>,
 ) -> Result<Summary, String> {
+    let (mut scene, started_from, need_cache) = start_scene(scn, start)?;
+    scene.world.set_threads(opts.threads);
+    let _ = tx.send(Message::Scene(scene_info(&scene, scn)));
+    let mut lp = Loop::new(&scene, scn, opts, tx, need_cache);
+    let end = lp.steps(&mut scene);
+    // (A stop by a signal can come after a step that left its last pass due.)
+    scene.world.complete_kick();
+    if end.stop.is_none() {
+        save_cache(&mut scene, &mut lp.need_cache, scn);
+    }
+    let wall_time = lp.start_time.elapsed().as_secs_f64();
+    let (status, reason) = lp.status(&scene, &end);
+    if !scene.world.steps.is_multiple_of(lp.frame_every) && end.stop.is_none() {
+        let _ = lp.send_frame(&mut scene);
+    }
+    let mut state_saved = None;
+    if let Some(path) = &start.save_state {
+        match scene.save_state(&scn.name).write(path) {
+            Ok(()) => state_saved = Some(path.display().to_string()),
+            Err(e) => eprintln!("error: {e}"),
+        }
+    }
+    let mut summary = summarise(&scene, scn, &lp, wall_time);
+    summary.threads = opts.threads.max(1);
+    summary.status = status;
+    summary.stop_reason = reason;
+    summary.started_from = started_from;
+    summary.state_saved = state_saved;
+    Ok(summary)
+}
+
+/// The scene at its start: set up from the scenario, then from a state fill, a state to resume
+/// or the settled-fill cache. Returns it with a line saying where it started from and the
+/// cache file to write once it reaches t = 0, if any.
+fn start_scene(
+    scn: &Scenario,
+    start: &StartFrom,
+) -> Result<(Scene, String, Option<PathBuf>), String> {
     let mut scene = setup(scn);
     let mut started_from = "scenario".to_string();
-    let mut need_cache: Option<std::path::PathBuf> = None;
+    let mut need_cache = None;
     if let Some(Fill {
         method: FillMethod::State { path },
         ..
@@ -124,17 +162,13 @@ pub fn run(
             need_cache = Some(path);
         }
     }
-    scene.world.set_threads(opts.threads);
-    let duration = opts.duration.unwrap_or(scn.duration);
-    let settle = match &scn.fill {
-        Some(Fill {
-            method: FillMethod::Lattice { settle_s, .. },
-            ..
-        }) => *settle_s,
-        _ => 0.0,
-    };
-    let n0 = scene.world.particles.len();
-    let _ = tx.send(Message::Scene(SceneInfo {
+    Ok((scene, started_from, need_cache))
+}
+
+/// The scene's first message: its walls, classes and measured walls.
+fn scene_info(scene: &Scene, scn: &Scenario) -> SceneInfo {
+    let walls = &scene.world.walls.list;
+    SceneInfo {
         scenario: scn.name.clone(),
         dimension: DIM,
         description: format!(
@@ -145,10 +179,7 @@ pub fn run(
                 .map(|f| format!(" ({f})"))
                 .unwrap_or_default()
         ),
-        walls: scene
-            .world
-            .walls
-            .list
+        walls: walls
             .iter()
             .map(|wl| WallGeom {
                 name: wl.name.clone(),
@@ -159,214 +190,298 @@ pub fn run(
         pressure_walls: scene
             .pressure
             .as_ref()
-            .map(|p| {
-                p.walls
-                    .iter()
-                    .map(|&w| scene.world.walls.list[w].name.clone())
-                    .collect()
-            })
+            .map(|p| p.walls.iter().map(|&w| walls[w].name.clone()).collect())
             .unwrap_or_default(),
         pressure_segments: scene.pressure.as_ref().map_or(0, |p| p.segments),
         strata: scn.strata_layer_m.is_some() || scn.strata_fill_period_s.is_some(),
-    }));
-    let frame_every = ((1.0 / (scn.frame_rate * scn.dt)).round() as u64).max(1);
-    let mut series = vec![DischargePoint {
-        // A cached fill starts within a step of t = 0.
-        t_s: if scene.world.time.abs() < scn.dt {
-            0.0
-        } else {
-            scene.world.time.max(0.0)
-        },
-        count: scene.log.discharged,
-        mass_kg: scene.log.discharged_mass,
-    }];
-    let mut frames = 0u64;
-    let mut particle_steps: f64 = 0.0;
-    let t_end = duration;
-    let steps_left = ((t_end - scene.world.time) / scn.dt).round().max(0.0) as u64;
-    let total_steps = scene.world.steps + steps_left;
-    let steps0 = scene.world.steps;
-    let mut stop: Option<Stop> = None;
-    let start_time = Instant::now();
-    let mut last_progress = Instant::now();
-    let mut sent_events = scene.log.events.len();
-    let mut empty = false;
-    // One guard with one energy history, at every frame and every 200 steps between frames
-    // (a blow-up can fly apart within a frame).
-    let mut watch = Guard::new(opts.max_overlap_ratio);
-    let guard_every = frame_every.min(200);
-    let send_frame = |scene: &mut Scene, frames: &mut u64, watch: &mut Guard| -> Option<String> {
-        if scene.world.time >= 0.0 {
-            let (t, n) = (scene.world.time, scene.log.discharged);
-            if let Some(a) = scene.arch.as_mut() {
-                let text = match a.update(&scene.world.particles, t, n) {
-                    ArchChange::Formed => {
-                        let e = a.events.last().unwrap();
-                        Some(format!(
-                            "arch formed over the outlet: {} particles, span {:.4} m, {:.4} m high; flow stopped at t = {:.3} s",
-                            e.n_particles, e.span_m, e.height_m, e.t_formed
-                        ))
-                    }
-                    ArchChange::Broken => Some("arch broken: flow resumes".to_string()),
-                    ArchChange::None => None,
-                };
-                if let Some(text) = text {
-                    let _ = tx.send(Message::Event {
-                        t,
-                        text,
-                        level: "WARN",
-                    });
-                }
-            }
-        }
-        // One scan gives the frame its largest overlap and the guard its elastic energy.
-        let scan = scene.world.overlap_and_elastic_energy();
-        let f = frame(scene, scan.0);
-        let g = watch.check(scene, scan);
-        let t = f.t;
-        let _ = tx.send(Message::Frame(f));
-        if let Some(pr) = scene.pressure.as_mut() {
-            let walls = pr.take_frame(&scene.world);
-            let _ = tx.send(Message::Pressure { t, walls });
-        }
-        *frames += 1;
-        g
-    };
-    if let Some(reason) = send_frame(&mut scene, &mut frames, &mut watch) {
-        stop = Some(Stop::BlowUp(reason));
     }
-    {
-        while stop.is_none() && scene.world.steps < total_steps {
-            if opts.stop.load(Ordering::Relaxed) {
-                stop = Some(Stop::Interrupted);
-                break;
-            }
-            save_cache(&mut scene, &mut need_cache, scn);
-            let len = scene.world.particles.len() as f64;
-            // The velocities after a step are read only where it is checked or recorded (or
-            // is the last): elsewhere its last pass (forces added up, second half-kick) is left
-            // to the next step's kick-drift, and the steps up to the next checked one may run
-            // in one go.
-            let now = scene.world.steps;
-            let checked = [guard_every, frame_every]
-                .iter()
-                .map(|&e| (now / e + 1) * e)
-                .fold(total_steps, u64::min);
-            if checked <= now + 1 {
-                scene.step();
-                particle_steps += len;
+}
+
+/// How the step loop ended.
+struct End {
+    stop: Option<Stop>,
+    /// A varied discharge emptied the silo.
+    empty: bool,
+}
+
+/// The step loop's state: what it sends, checks and counts.
+struct Loop<'a> {
+    scn: &'a Scenario,
+    opts: &'a RunOptions<'a>,
+    tx: &'a Sender<Message>,
+    need_cache: Option<PathBuf>,
+    frame_every: u64,
+    /// Steps between guard checks: at every frame and every 200 steps between frames (a
+    /// blow-up can fly apart within a frame).
+    guard_every: u64,
+    total_steps: u64,
+    steps0: u64,
+    /// One guard with one energy history.
+    watch: Guard,
+    series: Vec<DischargePoint>,
+    frames: u64,
+    particle_steps: f64,
+    sent_events: usize,
+    n0: usize,
+    start_time: Instant,
+    last_progress: Instant,
+}
+
+impl<'a> Loop<'a> {
+    fn new(
+        scene: &Scene,
+        scn: &'a Scenario,
+        opts: &'a RunOptions<'a>,
+        tx: &'a Sender<Message>,
+        need_cache: Option<PathBuf>,
+    ) -> Self {
+        let frame_every = ((1.0 / (scn.frame_rate * scn.dt)).round() as u64).max(1);
+        let t_end = opts.duration.unwrap_or(scn.duration);
+        let steps_left = ((t_end - scene.world.time) / scn.dt).round().max(0.0) as u64;
+        let series = vec![DischargePoint {
+            // A cached fill starts within a step of t = 0.
+            t_s: if scene.world.time.abs() < scn.dt {
+                0.0
             } else {
-                let made = scene.steps_deferring_kick(checked - now - 1);
-                particle_steps += len * made as f64;
+                scene.world.time.max(0.0)
+            },
+            count: scene.log.discharged,
+            mass_kg: scene.log.discharged_mass,
+        }];
+        Loop {
+            scn,
+            opts,
+            tx,
+            need_cache,
+            frame_every,
+            guard_every: frame_every.min(200),
+            total_steps: scene.world.steps + steps_left,
+            steps0: scene.world.steps,
+            watch: Guard::new(opts.max_overlap_ratio),
+            series,
+            frames: 0,
+            particle_steps: 0.0,
+            sent_events: scene.log.events.len(),
+            n0: scene.world.particles.len(),
+            start_time: Instant::now(),
+            last_progress: Instant::now(),
+        }
+    }
+
+    /// Steps until the end time, a stop, or an emptied silo.
+    fn steps(&mut self, scene: &mut Scene) -> End {
+        if let Some(reason) = self.send_frame(scene) {
+            return End {
+                stop: Some(Stop::BlowUp(reason)),
+                empty: false,
+            };
+        }
+        let stop = |reason| End {
+            stop: Some(Stop::BlowUp(reason)),
+            empty: false,
+        };
+        while scene.world.steps < self.total_steps {
+            if self.opts.stop.load(Ordering::Relaxed) {
+                return End {
+                    stop: Some(Stop::Interrupted),
+                    empty: false,
+                };
             }
-            let at_guard = scene.world.steps.is_multiple_of(guard_every);
-            if at_guard || scene.world.steps.is_multiple_of(frame_every) {
+            save_cache(scene, &mut self.need_cache, self.scn);
+            self.advance(scene);
+            let steps = scene.world.steps;
+            let at_guard = steps.is_multiple_of(self.guard_every);
+            let at_frame = steps.is_multiple_of(self.frame_every);
+            if at_guard || at_frame {
                 scene.sweep_boundaries();
             }
-            while sent_events < scene.log.events.len() {
-                let (t, text) = scene.log.events[sent_events].clone();
-                let level = if text.starts_with(WARNING) {
-                    "WARN"
-                } else {
-                    "INFO"
-                };
-                let _ = tx.send(Message::Event { t, text, level });
-                sent_events += 1;
-            }
-            if at_guard && !scene.world.steps.is_multiple_of(frame_every) {
+            self.send_events(scene);
+            if at_guard && !at_frame {
                 let scan = scene.world.overlap_and_elastic_energy();
-                if let Some(reason) = watch.check(&scene, scan) {
-                    stop = Some(Stop::BlowUp(reason));
-                    break;
+                if let Some(reason) = self.watch.check(scene, scan) {
+                    return stop(reason);
                 }
             }
-            if scene.world.steps.is_multiple_of(frame_every) {
+            if at_frame {
                 if scene.world.time >= 0.0 {
-                    series.push(DischargePoint {
+                    self.series.push(DischargePoint {
                         t_s: scene.world.time,
                         count: scene.log.discharged,
                         mass_kg: scene.log.discharged_mass,
                     });
                 }
-                if let Some(reason) = send_frame(&mut scene, &mut frames, &mut watch) {
-                    stop = Some(Stop::BlowUp(reason));
+                if let Some(reason) = self.send_frame(scene) {
+                    return stop(reason);
                 }
             }
             if scene.world.particles.is_empty()
                 && scene.log.discharged > 0
-                && scn.discharge == DischargeMode::Varied
+                && self.scn.discharge == DischargeMode::Varied
             {
-                empty = true;
-                break;
+                return End {
+                    stop: None,
+                    empty: true,
+                };
             }
-            if opts.progress && last_progress.elapsed().as_secs_f64() > 2.0 {
-                last_progress = Instant::now();
-                let el = start_time.elapsed().as_secs_f64();
-                let done = scene.world.steps - steps0;
-                let rate = done as f64 / el;
-                let eta = (total_steps - scene.world.steps) as f64 / rate;
-                eprintln!(
-                    "  t = {:8.4} s  steps {:>9}/{}  {:7.0} steps/s  {} particles  {} out  ETA {:.0} s",
-                    scene.world.time,
-                    scene.world.steps,
-                    total_steps,
-                    rate,
-                    scene.world.particles.len(),
-                    scene.log.discharged,
-                    eta
-                );
+            self.progress(scene);
+        }
+        End {
+            stop: None,
+            empty: false,
+        }
+    }
+
+    /// One step, or the steps up to the next checked one in one go. The velocities after a step
+    /// are read only where it is checked or recorded (or is the last): elsewhere its last pass
+    /// (forces added up, second half-kick) is left to the next step's kick-drift.
+    fn advance(&mut self, scene: &mut Scene) {
+        let len = scene.world.particles.len() as f64;
+        let now = scene.world.steps;
+        let checked = [self.guard_every, self.frame_every]
+            .iter()
+            .map(|&e| (now / e + 1) * e)
+            .fold(self.total_steps, u64::min);
+        if checked <= now + 1 {
+            scene.step();
+            self.particle_steps += len;
+        } else {
+            let made = scene.steps_deferring_kick(checked - now - 1);
+            self.particle_steps += len * made as f64;
+        }
+    }
+
+    /// Sends the scene's new log events (a warning's text starts with [`WARNING`]).
+    fn send_events(&mut self, scene: &Scene) {
+        while self.sent_events < scene.log.events.len() {
+            let (t, text) = scene.log.events[self.sent_events].clone();
+            let level = if text.starts_with(WARNING) {
+                "WARN"
+            } else {
+                "INFO"
+            };
+            let _ = self.tx.send(Message::Event { t, text, level });
+            self.sent_events += 1;
+        }
+    }
+
+    /// Sends a frame (and the arch's change, and the wall pressures) and runs the guard on it.
+    /// Returns the guard's reason to stop, if any.
+    fn send_frame(&mut self, scene: &mut Scene) -> Option<String> {
+        if scene.world.time >= 0.0 {
+            self.arch_event(scene);
+        }
+        // One scan gives the frame its largest overlap and the guard its elastic energy.
+        let scan = scene.world.overlap_and_elastic_energy();
+        let f = frame(scene, scan.0);
+        let g = self.watch.check(scene, scan);
+        let t = f.t;
+        let _ = self.tx.send(Message::Frame(f));
+        if let Some(pr) = scene.pressure.as_mut() {
+            let walls = pr.take_frame(&scene.world);
+            let _ = self.tx.send(Message::Pressure { t, walls });
+        }
+        self.frames += 1;
+        g
+    }
+
+    /// Updates the arch detector and sends its formation or collapse as a warning event.
+    fn arch_event(&mut self, scene: &mut Scene) {
+        let (t, n) = (scene.world.time, scene.log.discharged);
+        let Some(a) = scene.arch.as_mut() else {
+            return;
+        };
+        let text = match a.update(&scene.world.particles, t, n) {
+            ArchChange::Formed => {
+                let e = a.events.last().unwrap();
+                format!(
+                    "arch formed over the outlet: {} particles, span {:.4} m, {:.4} m high; flow stopped at t = {:.3} s",
+                    e.n_particles, e.span_m, e.height_m, e.t_formed
+                )
+            }
+            ArchChange::Broken => "arch broken: flow resumes".to_string(),
+            ArchChange::None => return,
+        };
+        let _ = self.tx.send(Message::Event {
+            t,
+            text,
+            level: "WARN",
+        });
+    }
+
+    /// A progress line on stderr every 2 s of wall time, when asked.
+    fn progress(&mut self, scene: &Scene) {
+        if !self.opts.progress || self.last_progress.elapsed().as_secs_f64() <= 2.0 {
+            return;
+        }
+        self.last_progress = Instant::now();
+        let el = self.start_time.elapsed().as_secs_f64();
+        let done = scene.world.steps - self.steps0;
+        let rate = done as f64 / el;
+        let eta = (self.total_steps - scene.world.steps) as f64 / rate;
+        eprintln!(
+            "  t = {:8.4} s  steps {:>9}/{}  {:7.0} steps/s  {} particles  {} out  ETA {:.0} s",
+            scene.world.time,
+            scene.world.steps,
+            self.total_steps,
+            rate,
+            scene.world.particles.len(),
+            scene.log.discharged,
+            eta
+        );
+    }
+
+    /// The run's status and reason; a blow-up is also sent as an error event.
+    fn status(&self, scene: &Scene, end: &End) -> (String, Option<String>) {
+        match &end.stop {
+            None if end.empty => (
+                "completed".to_string(),
+                Some("the silo is empty".to_string()),
+            ),
+            None => ("completed".to_string(), None),
+            Some(Stop::Interrupted) => (
+                "interrupted".to_string(),
+                Some("stopped by a signal (Ctrl-C or SIGTERM)".to_string()),
+            ),
+            Some(Stop::BlowUp(r)) => {
+                let _ = self.tx.send(Message::Event {
+                    t: scene.world.time,
+                    text: format!("run stopped: {r}"),
+                    level: "ERROR",
+                });
+                ("blown_up".to_string(), Some(r.clone()))
             }
         }
     }
-    // (A stop by a signal can come after a step that left its last pass due.)
-    scene.world.complete_kick();
-    if stop.is_none() {
-        save_cache(&mut scene, &mut need_cache, scn);
-    }
-    let wall_time = start_time.elapsed().as_secs_f64();
-    let (status, reason) = match &stop {
-        None if empty => (
-            "completed".to_string(),
-            Some("the silo is empty".to_string()),
-        ),
-        None => ("completed".to_string(), None),
-        Some(Stop::Interrupted) => (
-            "interrupted".to_string(),
-            Some("stopped by a signal (Ctrl-C or SIGTERM)".to_string()),
-        ),
-        Some(Stop::BlowUp(r)) => {
-            let _ = tx.send(Message::Event {
-                t: scene.world.time,
-                text: format!("run stopped: {r}"),
-                level: "ERROR",
-            });
-            ("blown_up".to_string(), Some(r.clone()))
-        }
-    };
-    if !scene.world.steps.is_multiple_of(frame_every) && stop.is_none() {
-        let _ = send_frame(&mut scene, &mut frames, &mut watch);
-    }
-    let mut state_saved = None;
-    if let Some(path) = &start.save_state {
-        match scene.save_state(&scn.name).write(path) {
-            Ok(()) => state_saved = Some(path.display().to_string()),
-            Err(e) => eprintln!("error: {e}"),
-        }
-    }
+}
+
+/// The run's summary from the scene at its end: flow rate, wall pressures, arches and counts
+/// (the caller fills in the status and where the run started from).
+fn summarise(scene: &Scene, scn: &Scenario, lp: &Loop, wall_time: f64) -> Summary {
     let w = &scene.world;
-    let n_at_open = if settle > 0.0
-        || matches!(
-            scn.fill.as_ref().map(|f| &f.method),
-            Some(FillMethod::Lattice { .. })
-        ) {
-        n0
+    let settle = match &scn.fill {
+        Some(Fill {
+            method: FillMethod::Lattice { settle_s, .. },
+            ..
+        }) => *settle_s,
+        _ => 0.0,
+    };
+    let lattice = matches!(
+        scn.fill.as_ref().map(|f| &f.method),
+        Some(FillMethod::Lattice { .. })
+    );
+    let n_at_open = if settle > 0.0 || lattice {
+        lp.n0
     } else {
         w.particles.len() + scene.log.discharged
     };
     let flow = if scn.discharge == DischargeMode::Closed {
         None
     } else {
-        steady_flow_rate(&series, n_at_open, scn.discharge == DischargeMode::Constant)
+        steady_flow_rate(
+            &lp.series,
+            n_at_open,
+            scn.discharge == DischargeMode::Constant,
+        )
     };
     let segments = scene
         .pressure
@@ -384,7 +499,7 @@ pub fn run(
             .sum::<Real>()
             / bottom.len() as Real
     });
-    Ok(Summary {
+    Summary {
         scenario: scn.name.clone(),
         figure: scn.figure.clone(),
         dimension: DIM,
@@ -394,12 +509,12 @@ pub fn run(
         sim_time_s: w.time,
         settle_time_s: settle,
         wall_time_s: wall_time,
-        particle_steps_per_s: particle_steps / wall_time.max(1e-9),
-        threads: opts.threads.max(1),
-        particles_initial: n0,
+        particle_steps_per_s: lp.particle_steps / wall_time.max(1e-9),
+        threads: 1,
+        particles_initial: lp.n0,
         particles_final: w.particles.len() - w.particles.remove.iter().filter(|&&r| r).count(),
         discharged: scene.log.discharged,
-        discharge_series: series,
+        discharge_series: lp.series.clone(),
         discharge_mode: format!("{:?}", scn.discharge).to_lowercase(),
         mean_flow_rate_kg_s: flow.map(|f| f.0),
         mean_flow_rate_particles_s: flow.map(|f| f.1),
@@ -424,14 +539,14 @@ pub fn run(
             MassModel::Disk { thickness_m } => format!("disk of thickness {thickness_m} m"),
         },
         damping: [damping_name(&scn.pp.damping), damping_name(&scn.pw.damping)],
-        status,
-        stop_reason: reason,
-        started_from,
-        state_saved,
+        status: String::new(),
+        stop_reason: None,
+        started_from: String::new(),
+        state_saved: None,
         neighbour_builds: w.nl.builds,
-        frames,
+        frames: lp.frames,
         recording: None,
-    })
+    }
 }
 
 /// The scene of a scenario at t = 0: from the settled-fill cache in `cache_dir` when there is
