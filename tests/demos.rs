@@ -1,5 +1,5 @@
 //! The demo scenes' claims, each asserted against its analytic value on the shipped file
-//! itself: `bounce.toml` (rebound speed ratio e, heights falling by e^2) and `incline.toml`
+//! itself: `bounce.toml` and `bounce3d.toml` (rebound speed ratio e, heights falling by e^2) and `incline.toml`
 //! (rolling at 5/7 g sin(theta); a bean with backspin skids for the time Coulomb friction takes
 //! to bring its contact point to rest, then rolls).
 
@@ -31,13 +31,40 @@ fn slope(pts: &[(Real, Real)]) -> Real {
 #[test]
 fn bounce_rebounds_at_its_restitution_and_the_heights_fall_by_e_squared() {
     let (scn, mut sc) = scene("bounce.toml");
-    let e = 0.5; // the file's restitution
-    let r = sc.world.particles.radius[0];
-    let (mut v_in, mut impacts, mut apexes) = (None, Vec::new(), Vec::new());
-    let mut last_vy = 0.0;
+    let mut heights = Vec::new();
     while sc.world.time < scn.duration {
         sc.step();
-        let (y, vy) = (sc.world.particles.pos[0].y, sc.world.particles.vel[0].y);
+        let p = &sc.world.particles;
+        heights.push((p.radius[0], p.pos[0].y, p.vel[0].y));
+    }
+    assert_bounces(&heights);
+}
+
+#[test]
+fn bounce3d_rebounds_at_its_restitution_and_the_heights_fall_by_e_squared() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/bounce3d.toml");
+    let scn = siloflow3d::config::Scenario::from_path(&p).expect("bounce3d.toml");
+    let mut sc = siloflow3d::scene::setup(&scn);
+    let mut heights = Vec::new();
+    while sc.world.time < scn.duration {
+        sc.step();
+        let p = &sc.world.particles;
+        heights.push((p.radius[0], p.pos[0].z, p.vel[0].z));
+        // Straight down and up: no sideways drift, no spin.
+        assert!(p.pos[0].x.abs() + p.pos[0].y.abs() < 1e-12 && p.omega[0].norm() < 1e-9);
+    }
+    assert_bounces(&heights);
+}
+
+/// A bean's (radius, height, vertical speed) per step, dropped from 0.1 m onto a floor at
+/// height 0 with e = 0.5 (the files' restitution): each rebound's speed ratio is e, and the
+/// apex heights fall by e^2.
+fn assert_bounces(track: &[(Real, Real, Real)]) {
+    let e = 0.5;
+    let r = track[0].0;
+    let (mut v_in, mut impacts, mut apexes) = (None, Vec::new(), Vec::new());
+    let mut last_vy = 0.0;
+    for &(_, y, vy) in track {
         if y < r && v_in.is_none() && vy < 0.0 {
             v_in = Some(-vy);
         }

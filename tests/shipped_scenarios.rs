@@ -4,7 +4,8 @@
 //!   to the top of the silo (where beans that bounce out over the top leave through the open
 //!   boundary, with a warning, and the run goes on);
 //! - a discharge through its gate opening, until beans have gone through the outlet;
-//! - a demo without a silo for its whole duration (their claims: `tests/demos.rs`).
+//! - a demo without a silo for its whole duration (their claims: `tests/demos.rs`), in 2-D or
+//!   on the 3-D engine for the files that say `dimension = 3`.
 //!
 //! One test per file (named after it), on one thread each so that the harness's two test
 //! threads keep the two cores busy; a further test checks that no file lacks its test.
@@ -176,6 +177,32 @@ scene_tests! {
     zigzag_a30: "zigzag_a30.toml",
 }
 
+/// The 3-D scenes (`dimension = 3`), on the 3-D engine.
+const TESTED_3D: &[&str] = &["bounce3d.toml"];
+
+#[test]
+fn bounce3d() {
+    use siloflow3d::config::Scenario as Scenario3;
+    let file = "bounce3d.toml";
+    let scn = Scenario3::from_path(&path(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+    assert!(siloflow3d::config::check::check(&scn).is_stable());
+    let (tx, rx) = crossbeam_channel::unbounded();
+    drop(rx);
+    let stop = AtomicBool::new(false);
+    let opts = siloflow3d::scene::RunOptions {
+        duration: None,
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    let start = siloflow3d::scene::StartFrom::default();
+    let s = siloflow3d::scene::run(&scn, &opts, &start, &tx).expect("the run starts");
+    assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
+    assert_eq!(s.dimension, 3);
+    assert!(s.sim_time_s >= scn.duration - 2.0 * scn.dt);
+}
+
 #[test]
 fn every_shipped_scenario_has_its_run_test() {
     let mut files: Vec<String> = std::fs::read_dir(path(""))
@@ -189,7 +216,11 @@ fn every_shipped_scenario_has_its_run_test() {
         .filter(|f| f.ends_with(".toml"))
         .collect();
     files.sort();
-    let mut tested: Vec<String> = TESTED.iter().map(|s| s.to_string()).collect();
+    let mut tested: Vec<String> = TESTED
+        .iter()
+        .chain(TESTED_3D)
+        .map(|s| s.to_string())
+        .collect();
     tested.sort();
     assert_eq!(files, tested, "add the new scenario to scene_tests! above");
 }
