@@ -330,11 +330,12 @@ pub(crate) fn named(name: &str) -> PairKernel {
     scalar
 }
 
-#[cfg(all(test, not(dim3)))]
+#[cfg(test)]
 pub(crate) mod tests {
     use super::*;
     use crate::contact::Damping;
     use crate::engine::particles::{MassModel, ParticleInit, Particles};
+    use crate::math::tangent_norm_squared;
     use crate::pairs::grid::NeighbourList;
 
     /// A jammed random pile with random spins and springs large enough to slip (also the
@@ -342,27 +343,65 @@ pub(crate) mod tests {
     pub(crate) fn pile() -> (Particles, NeighbourList) {
         let mut p = Particles::default();
         let mut rng = crate::math::rng::Rng::new(3);
-        for i in 0..40 {
-            for j in 0..40 {
-                let r = if (i + j) % 3 == 0 { 0.00375 } else { 0.003 };
-                let jitter = Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5) * 1e-3;
-                p.push(
-                    &ParticleInit {
-                        radius: r,
-                        pos: Vector::new(i as Real, j as Real) * 0.0066 + jitter,
-                        vel: Vector::new(rng.uniform() - 0.5, rng.uniform() - 0.5),
-                        omega: (rng.uniform() - 0.5) * 100.0,
-                        class: 0,
-                    },
-                    1033.0,
-                    MassModel::Sphere,
-                );
-            }
+        let mut u = || rng.uniform() - 0.5;
+        #[cfg(not(dim3))]
+        let cells = (0..40).flat_map(|i| (0..40).map(move |j| (i, j)));
+        #[cfg(dim3)]
+        let cells =
+            (0..12).flat_map(|i| (0..12).flat_map(move |j| (0..11).map(move |k| (i, j, k))));
+        for c in cells {
+            #[cfg(not(dim3))]
+            let (sum, lattice, jitter, vel, omega) = {
+                let (i, j) = c;
+                let jitter = Vector::new(u(), u()) * 1e-3;
+                (
+                    i + j,
+                    Vector::new(i as Real, j as Real),
+                    jitter,
+                    Vector::new(u(), u()),
+                    u() * 100.0,
+                )
+            };
+            #[cfg(dim3)]
+            let (sum, lattice, jitter, vel, omega) = {
+                let (i, j, k) = c;
+                let jitter = Vector::new(u(), u(), u()) * 1e-3;
+                let lattice = Vector::new(i as Real, j as Real, k as Real);
+                (
+                    i + j + k,
+                    lattice,
+                    jitter,
+                    Vector::new(u(), u(), u()),
+                    Vector::new(u(), u(), u()) * 100.0,
+                )
+            };
+            let r = if sum % 3 == 0 { 0.00375 } else { 0.003 };
+            p.push(
+                &ParticleInit {
+                    radius: r,
+                    pos: lattice * 0.0066 + jitter,
+                    vel,
+                    omega,
+                    class: 0,
+                },
+                1033.0,
+                MassModel::Sphere,
+            );
         }
         let mut nl = NeighbourList::new(0.0018);
         nl.save_history(&p);
         nl.build(&mut p);
         (p, nl)
+    }
+
+    /// A spring to start pair `k` from (any length and direction: the kernel rotates it into
+    /// the contact's tangent).
+    fn spring0(k: usize) -> Tangent {
+        let a = k as Real * 0.37;
+        #[cfg(not(dim3))]
+        return a.sin() * 1e-4;
+        #[cfg(dim3)]
+        return Vector::new(a.sin(), a.cos(), (2.0 * a).sin()) * 1e-4;
     }
 
     type Out = (Vec<Tangent>, Vec<Vector>, Vec<PairSum>);
@@ -383,7 +422,7 @@ pub(crate) mod tests {
                 law.eta(mi * mj / (mi + mj))
             })
             .collect();
-        let mut spring: Vec<Tangent> = (0..m).map(|k| (k as Real * 0.37).sin() * 1e-4).collect();
+        let mut spring: Vec<Tangent> = (0..m).map(spring0).collect();
         let mut force = vec![Vector::zeros(); m];
         let n = p.len();
         let mut acc = vec![PairSum::zero(); n];
@@ -514,7 +553,8 @@ pub(crate) mod tests {
                 .filter(|&k| plain.1[k] != Vector::zeros())
                 .filter(|&k| {
                     let fnn = plain.1[k].norm();
-                    mu > 0.0 && (plain.0[k] * law.ks).abs() >= 0.999 * mu * fnn / (1.0 + mu)
+                    let fs = tangent_norm_squared(plain.0[k]).sqrt() * law.ks;
+                    mu > 0.0 && fs >= 0.999 * mu * fnn / (1.0 + mu)
                 })
                 .count();
             assert!(
