@@ -1,4 +1,5 @@
-//! Command line (clap): `siloflow` (default scene), `siloflow run`, `siloflow check`.
+//! Command line (clap): `siloflow` (default scene), `siloflow run`, `siloflow check`,
+//! `siloflow bench`, and (2-D crate) `siloflow sweep` and `siloflow collect`.
 
 use crate::config::check::check;
 use crate::config::{Scenario, ScenarioError};
@@ -35,6 +36,16 @@ enum Command {
         #[command(subcommand)]
         what: BenchCommand,
     },
+    /// Run a parameter sweep here on a pool of runs, or as a Slurm job array (README "Sweeps").
+    #[cfg(not(dim3))]
+    Sweep(crate::app::sweep::SweepArgs),
+    /// Merge a sweep's summaries into one table (CSV, Parquet) and plot a column.
+    #[cfg(not(dim3))]
+    Collect(crate::app::sweep::CollectArgs),
+    /// Run one point of a written sweep (what each Slurm array task runs).
+    #[cfg(not(dim3))]
+    #[command(hide = true)]
+    SweepTask(crate::app::sweep::TaskArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -136,7 +147,9 @@ fn fail_scenario(e: ScenarioError) -> i32 {
 
 /// The `dimension` of the scenario the command line names (2 when it names none, or the file
 /// cannot say): the `siloflow` binary runs the engine of that dimension, whose own reading of
-/// the file reports any error in it.
+/// the file reports any error in it. `sweep`, `collect` and `sweep-task` name no scenario and
+/// so run on the 2-D engine, the one that has them; each point's `siloflow run` is dispatched
+/// again by the binary from the point's own `dimension`.
 pub fn dimension_of_args() -> i64 {
     let scenario = match Cli::try_parse().map(|c| c.command) {
         Ok(Some(Command::Run(a))) => a.scenario,
@@ -186,6 +199,12 @@ pub fn main() -> i32 {
             }
         },
         Some(Command::Bench { what }) => bench(what),
+        #[cfg(not(dim3))]
+        Some(Command::Sweep(args)) => crate::app::sweep::sweep(args),
+        #[cfg(not(dim3))]
+        Some(Command::Collect(args)) => crate::app::sweep::collect(args),
+        #[cfg(not(dim3))]
+        Some(Command::SweepTask(args)) => crate::app::sweep::sweep_task(args),
         Some(Command::Run(args)) => {
             let scn = match Scenario::from_path(&args.scenario) {
                 Ok(s) => s,
