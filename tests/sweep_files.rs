@@ -100,6 +100,32 @@ fn grid_and_zip_give_the_points_in_order() {
 }
 
 #[test]
+fn a_3d_point_needs_the_binary_that_links_the_3d_engine() {
+    // This test links the 2-D engine only; the `siloflow` binary registers the 3-D reader
+    // (tests/sweep_runs.rs runs a 3-D sweep through it).
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep_files");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = dir.join("pair3.toml");
+    std::fs::write(
+        &base,
+        "dimension = 3\n[time]\ndt_s = 1e-5\nduration_s = 0.01\n\
+         [materials.particle_particle]\ndamping = { restitution = 0.5 }\n\
+         [materials.particle_wall]\ndamping = { restitution = 0.5 }\n\
+         [[bodies]]\ndiameter_m = 0.006\nposition_m = [0.0, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let e = load(
+        "three_d",
+        &format!("scenario = {:?}\n", base.display().to_string()),
+    )
+    .expect_err("a 3-D point read without the 3-D engine");
+    assert!(
+        e.contains("3-D engine") && e.contains("`siloflow` binary"),
+        "{e}"
+    );
+}
+
+#[test]
 fn bad_sweep_files_name_the_key_the_value_and_the_fix() {
     let cases: [(&str, &str, &[&str]); 9] = [
         ("unknown", "colour = 1\n", &["`colour`", "line 2", "unknown key"]),

@@ -1,6 +1,7 @@
 //! Sweeps end to end through the binary: the local pool and collect (CSV, Parquet, SVG), a
-//! resume after an interrupt, a failed point retried only when asked, and a point run as a
-//! Slurm task runs it (with a stand-in `sbatch`; tests/slurm/run.sh runs a real Slurm).
+//! resume after an interrupt, a failed point retried only when asked, a point run as a Slurm
+//! task runs it (with a stand-in `sbatch`; tests/slurm/run.sh runs a real Slurm), and a 3-D
+//! sweep read and run on the 3-D engine.
 
 extern crate siloflow2d as siloflow;
 
@@ -444,4 +445,61 @@ fn a_slurm_task_runs_its_point_and_the_job_script_asks_for_the_points_left() {
     assert!(stderr(&o).contains("done already"));
     let o = sweep(&file, &dir, &["--slurm", "--dry-run"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("#SBATCH --array=0,2\n"));
+}
+
+#[test]
+fn a_3d_sweep_is_read_and_run_on_the_3d_engine() {
+    // Two beans in free flight (no silo: a 3-D scene takes bodies).
+    let base = r#"name = "pair3"
+dimension = 3
+[time]
+dt_s = 1e-5
+duration_s = 0.01
+[materials.particle_particle]
+damping = { restitution = 0.5 }
+[materials.particle_wall]
+damping = { restitution = 0.5 }
+[[bodies]]
+diameter_m = 0.006
+position_m = [0.0, 0.0, 0.0]
+[[bodies]]
+diameter_m = 0.006
+position_m = [0.01, 0.0, 0.0]
+"#;
+    let (file, dir) = setup(
+        "three_d",
+        base,
+        "[axes]\n\"bodies.1.position_m\" = [[0.01, 0.0, 0.0], [0.02, 0.0, 0.0]]\n\
+         [output]\nkeys = [\"dimension\", \"status\", \"particles_initial\"]\n",
+    );
+    let o = sweep(&file, &dir, &["--jobs", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("2/2 done, 0 failed"), "{}", stderr(&o));
+    let o = Command::new(bin())
+        .arg("collect")
+        .arg(dir.join("out/three_d"))
+        .args(["--out", "-"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    assert!(rows[1].ends_with(",3,completed,2"), "{csv}");
+    assert!(rows[2].ends_with(",3,completed,2"), "{csv}");
+
+    // The points are read by the 3-D engine before anything runs: overlapping beans refused.
+    let (file, dir) = setup(
+        "three_d_bad",
+        base,
+        "[axes]\n\"bodies.1.position_m\" = [[0.004, 0.0, 0.0]]\n",
+    );
+    let o = sweep(&file, &dir, &[]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("axes.bodies.1.position_m") && err.contains("point 0"),
+        "{err}"
+    );
+    assert!(!dir.join("out/three_d_bad").exists());
 }

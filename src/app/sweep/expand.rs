@@ -5,12 +5,47 @@
 //! with `Scenario::from_str` here, before anything runs or is written: an axis key outside the
 //! scenario schema or a value the scenario refuses is reported with the point, its values and
 //! the scenario's own message.
+//!
+//! A point is read by the engine of its `dimension`: this crate's own (2-D) reader, or the
+//! reader of the other engine that the `siloflow` binary, which links both, registers with
+//! [`read_3d_with`]. The points run through the binary, which picks each one's engine again.
 
 use super::spec::{show, Combine, SweepError, SweepSpec};
-use crate::config::Scenario;
+use crate::config::{Scenario, ScenarioError};
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::OnceLock;
 use toml_edit::{DocumentMut, InlineTable, Item, Table, TableLike, Value};
+
+/// Reads a point's scenario text (`src`, default name) with an engine and says whether its
+/// time step is stable; the error is the engine's own scenario error.
+pub type PointReader = fn(&str, &str) -> Result<bool, ScenarioError>;
+
+static READ_3D: OnceLock<PointReader> = OnceLock::new();
+
+/// Registers the reader of 3-D points (the 3-D engine's `Scenario::from_str` and `check`); a
+/// sweep without one refuses 3-D points. The first registration holds.
+pub fn read_3d_with(reader: PointReader) {
+    let _ = READ_3D.set(reader);
+}
+
+/// Reads a point with the engine of its `dimension`: `Ok(stable)` or the scenario error.
+fn read_point(doc: &DocumentMut, body: &str, stem: &str) -> Result<bool, ScenarioError> {
+    if doc.get("dimension").and_then(Item::as_integer) == Some(3) {
+        return match READ_3D.get() {
+            Some(read) => read(body, stem),
+            None => Err(ScenarioError {
+                key: "dimension".into(),
+                line: None,
+                message: "a 3-D point is read by the 3-D engine, which this program lacks: run \
+                          the sweep with the `siloflow` binary"
+                    .into(),
+            }),
+        };
+    }
+    let scn = Scenario::from_str(body, stem)?;
+    Ok(crate::config::check::check(&scn).is_stable())
+}
 
 /// One point of a sweep.
 #[derive(Debug, Clone)]
@@ -101,7 +136,7 @@ impl Sweep {
             }
             let body = doc.to_string();
             let label = label(&spec, &values);
-            let scn = Scenario::from_str(&body, &stem).map_err(|e| {
+            let stable = read_point(&doc, &body, &stem).map_err(|e| {
                 let culprit = spec
                     .axes
                     .iter()
@@ -130,7 +165,7 @@ impl Sweep {
                     ),
                 )
             })?;
-            if !crate::config::check::check(&scn).is_stable() {
+            if !stable {
                 warnings.push(format!(
                     "point {index} ({label}): the time step is unstable for this point, so \
                      `siloflow run` will refuse it and the point will fail; see `siloflow check` \

@@ -27,8 +27,9 @@
 //! called from `app::cli`; of the crate it uses `Scenario::from_str`, `config::check::check`
 //! (a warning for points whose time step the run would refuse) and the key names of
 //! `io::summary::Summary` (listed in [`keys`], checked against a real summary by the tests).
-//! Everything else goes through the `siloflow run` command line, its exit codes and its
-//! summary file.
+//! The `siloflow` binary registers the 3-D engine's reader of a point
+//! ([`expand::read_3d_with`]), so 3-D points are checked too. Everything else goes through
+//! the `siloflow run` command line, its exit codes and its summary file.
 
 pub mod collect;
 mod dotted;
