@@ -126,6 +126,46 @@ fn a_3d_point_needs_the_binary_that_links_the_3d_engine() {
 }
 
 #[test]
+fn a_state_fill_is_found_from_the_points_folder() {
+    // The base scenario's state_file is relative to the base's folder; a point's scenario.toml
+    // is written elsewhere, so its state_file names the state from the base's folder.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep_files/state_base");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = dir.join("from_state.toml");
+    std::fs::write(
+        &base,
+        "[time]\ndt_s = 5.2711e-6\nduration_s = 0.1\n\
+         [silo]\nwidth_m = 0.1\nheight_m = 0.2\nhopper_angle_deg = 45\noutlet_width_m = 0.04\n\
+         [particles]\ndensity_kg_m3 = 1033\nseed = 1\n\
+         classes = [{ diameter_m = 0.006, count = 20 }]\n\
+         [particles.fill]\nmethod = \"state\"\nstate_file = \"settled.state.json\"  # beside\n\
+         [materials.particle_particle]\ndamping = { restitution = 0.5 }\n\
+         [materials.particle_wall]\ndamping = { restitution = 0.5 }\n",
+    )
+    .unwrap();
+    let s = load(
+        "state",
+        &format!(
+            "scenario = {:?}\n[axes]\n\"silo.outlet_width_m\" = [0.04, 0.05]\n",
+            base.display().to_string()
+        ),
+    )
+    .unwrap();
+    let want = std::fs::canonicalize(&dir)
+        .unwrap()
+        .join("settled.state.json");
+    for p in &s.points {
+        let line = format!("state_file = {:?}  # beside\n", want.display().to_string());
+        assert!(
+            p.scenario.contains(&line),
+            "point {}: {}",
+            p.index,
+            p.scenario
+        );
+    }
+}
+
+#[test]
 fn bad_sweep_files_name_the_key_the_value_and_the_fix() {
     let cases: [(&str, &str, &[&str]); 9] = [
         ("unknown", "colour = 1\n", &["`colour`", "line 2", "unknown key"]),

@@ -122,6 +122,12 @@ impl Sweep {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        // A state fill's `state_file` is relative to its scenario's folder, and a point's
+        // scenario.toml lives in the point's folder: relative paths are written out from here.
+        let parent = spec.scenario.parent().unwrap_or(Path::new("."));
+        let base_dir = std::fs::canonicalize(parent)
+            .or_else(|_| std::path::absolute(parent))
+            .unwrap_or_else(|_| parent.to_path_buf());
         let mut points = Vec::new();
         let mut warnings = Vec::new();
         for (index, values) in combinations(&spec).into_iter().enumerate() {
@@ -134,6 +140,7 @@ impl Sweep {
                 place(doc.as_table_mut(), &a.path, v, "a sweep axis")
                     .map_err(|m| fail(&format!("axes.{}", a.key), a.line, m))?;
             }
+            anchor_state_file(&mut doc, &base_dir);
             let body = doc.to_string();
             let label = label(&spec, &values);
             let stable = read_point(&doc, &body, &stem).map_err(|e| {
@@ -379,6 +386,28 @@ fn index<'a>(rest: &'a [String], len: usize, key: &str) -> Result<(usize, &'a [S
              not `{seg}`"
         )),
     }
+}
+
+/// Makes a relative `particles.fill.state_file` absolute, from the base scenario's folder
+/// `base_dir`, so that the point's scenario finds the state from its own folder.
+fn anchor_state_file(doc: &mut DocumentMut, base_dir: &Path) {
+    let Some(item) = doc
+        .get_mut("particles")
+        .and_then(|p| p.get_mut("fill"))
+        .and_then(|f| f.get_mut("state_file"))
+    else {
+        return;
+    };
+    let Some(Value::String(old)) = item.as_value() else {
+        return;
+    };
+    let rel = Path::new(old.value());
+    if rel.is_absolute() {
+        return;
+    }
+    let mut v = Value::from(base_dir.join(rel).display().to_string());
+    *v.decor_mut() = old.decor().clone();
+    *item = Item::Value(v);
 }
 
 /// Writes `v` at the dotted `path` of the document's root table.
