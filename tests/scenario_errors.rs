@@ -177,9 +177,16 @@ fn shipped_scenarios_parse_and_are_stable() {
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
-            let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            let rep = siloflow::config::check::check(&s);
-            assert!(rep.is_stable(), "{}:\n{rep}", p.display());
+            let src = std::fs::read_to_string(&p).unwrap();
+            let stable = if siloflow::config::dimension_of(&src) == 3 {
+                let s = siloflow3d::config::Scenario::from_path(&p);
+                let s = s.unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                siloflow3d::config::check::check(&s).is_stable()
+            } else {
+                let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                siloflow::config::check::check(&s).is_stable()
+            };
+            assert!(stable, "{}: `check` finds it unstable", p.display());
             seen += 1;
         }
     }

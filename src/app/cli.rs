@@ -159,11 +159,7 @@ pub fn dimension_of_args() -> i64 {
         })) => scenario,
         _ => return 2,
     };
-    std::fs::read_to_string(scenario)
-        .ok()
-        .and_then(|s| s.parse::<toml::Table>().ok())
-        .and_then(|t| t.get("dimension").and_then(|d| d.as_integer()))
-        .unwrap_or(2)
+    std::fs::read_to_string(scenario).map_or(2, |s| crate::config::dimension_of(&s))
 }
 
 /// Entry point; returns the process exit code.

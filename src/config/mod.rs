@@ -171,3 +171,12 @@ impl Scenario {
         d
     }
 }
+
+/// The `dimension` a scenario file's text names (2 when it names none or cannot be read), to
+/// pick the engine that reads it.
+pub fn dimension_of(src: &str) -> i64 {
+    src.parse::<toml::Table>()
+        .ok()
+        .and_then(|t| t.get("dimension").and_then(|d| d.as_integer()))
+        .unwrap_or(2)
+}
