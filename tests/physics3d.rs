@@ -120,21 +120,24 @@ fn head_on_pair_restitution_and_contact_time() {
 #[test]
 fn oblique_frictional_collision_conserves_momentum_and_spins_about_the_right_axis() {
     let l = law(Damping::Restitution(0.5), 0.33);
-    let mut w = world(
-        &[
-            sphere(0.003, Vector::zeros(), Vector::new(1.0, 0.0, 0.0)),
-            sphere(
-                0.00375,
-                Vector::new(0.0075, 0.002, 0.0),
-                Vector::new(-0.6, 0.0, 0.0),
-            ),
-        ],
-        vec![],
-        l,
-        l,
-        Vector::zeros(),
-        2e-6,
-    );
+    let start = || {
+        world(
+            &[
+                sphere(0.003, Vector::zeros(), Vector::new(1.0, 0.0, 0.0)),
+                sphere(
+                    0.00375,
+                    Vector::new(0.0075, 0.002, 0.0),
+                    Vector::new(-0.6, 0.0, 0.0),
+                ),
+            ],
+            vec![],
+            l,
+            l,
+            Vector::zeros(),
+            2e-6,
+        )
+    };
+    let mut w = start();
     let p0 = w.particles.momentum();
     let mut touched = false;
     for _ in 0..20000 {
@@ -162,21 +165,7 @@ fn oblique_frictional_collision_conserves_momentum_and_spins_about_the_right_axi
             })
             .fold(Vector::zeros(), |a, b| a + b)
     };
-    let w0 = world(
-        &[
-            sphere(0.003, Vector::zeros(), Vector::new(1.0, 0.0, 0.0)),
-            sphere(
-                0.00375,
-                Vector::new(0.0075, 0.002, 0.0),
-                Vector::new(-0.6, 0.0, 0.0),
-            ),
-        ],
-        vec![],
-        l,
-        l,
-        Vector::zeros(),
-        2e-6,
-    );
+    let w0 = start();
     let (l0, l1) = (ang(&w0), ang(&w));
     assert!((l1 - l0).norm() < 0.01 * l0.norm(), "{l0} -> {l1}");
 }
