@@ -8,6 +8,15 @@ pub const DIM: usize = 2;
 pub type Vector = nalgebra::Vector2<Real>;
 /// An angular quantity (rotation, angular velocity, torque): a scalar about z in 2-D.
 pub type AngVector = Real;
+/// An orientation: a unit complex number (a rotation about z).
+pub type Rotation = nalgebra::UnitComplex<Real>;
+
+/// The orientation `q` turned by the angular velocity `w` (rad/s) held for `dt` (s): the exact
+/// rotation by the angle w dt about z, applied after `q`.
+#[inline(always)]
+pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
+    Rotation::new(w * dt) * q
+}
 
 /// `w x r` for an angular velocity `w` (about z) and a vector `r` in the plane.
 #[inline(always)]

@@ -8,6 +8,18 @@ pub const DIM: usize = 3;
 pub type Vector = nalgebra::Vector3<Real>;
 /// An angular quantity (rotation vector, angular velocity, torque).
 pub type AngVector = nalgebra::Vector3<Real>;
+/// An orientation: a unit quaternion.
+pub type Rotation = nalgebra::UnitQuaternion<Real>;
+
+/// The orientation `q` turned by the angular velocity `w` (rad/s, in the world frame) held for
+/// `dt` (s): the exponential map, the exact rotation by |w| dt about w / |w|, applied after `q`
+/// (renormalised, so a long run keeps a unit quaternion).
+#[inline(always)]
+pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
+    let mut r = Rotation::from_scaled_axis(w * dt) * q;
+    r.renormalize();
+    r
+}
 
 /// `w x r`.
 #[inline(always)]

@@ -3,8 +3,9 @@
 //! All physics code is written against these names only: [`Vector`] is `Vector2<f64>` in the
 //! 2-D engine and `Vector3<f64>` in the 3-D one (`cfg(dim3)`), [`AngVector`] a scalar about z
 //! in 2-D and a 3-vector in 3-D, [`Tangent`] the tangential spring (a signed length along the
-//! contact tangent in 2-D, a vector in 3-D). [`UP`] is the up axis, [`project`] gives a point
-//! in 3-D coordinates for the snapshots. The `L`-prefixed types and `l_` functions are the same
+//! contact tangent in 2-D, a vector in 3-D), [`Rotation`] an orientation (a unit complex number
+//! in 2-D, a unit quaternion in 3-D, turned by [`rotate_by`]). [`UP`] is the up axis,
+//! [`project`] gives a point in 3-D coordinates for the snapshots. The `L`-prefixed types and `l_` functions are the same
 //! quantities over [`lanes::Lane`]s, several contacts at once, which the contact law is written
 //! in once for the scalar and every SIMD path ([`avx2`]).
 
@@ -34,3 +35,35 @@ pub fn along_up(x: Real) -> Vector {
 
 /// pi, for the formulas of contact time and particle volume.
 pub const PI: Real = std::f64::consts::PI;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A constant spin held for n steps turns the orientation by the angle |w| n dt about w,
+    /// and a long run keeps a unit rotation.
+    #[test]
+    fn rotations_follow_a_constant_spin() {
+        let (dt, n) = (1e-4, 100_000);
+        #[cfg(not(dim3))]
+        let w: AngVector = 3.0;
+        #[cfg(dim3)]
+        let w = AngVector::new(1.0, -2.0, 2.0);
+        let mut q = Rotation::identity();
+        for _ in 0..n {
+            q = rotate_by(&q, w, dt);
+        }
+        let turn = ang_norm_squared(w).sqrt() * dt * n as Real; // 30 rad
+        #[cfg(not(dim3))]
+        let expect = Rotation::new(turn);
+        #[cfg(dim3)]
+        let expect = Rotation::from_axis_angle(&nalgebra::Unit::new_normalize(w), turn);
+        assert!(
+            q.angle_to(&expect) < 1e-9,
+            "off by {} rad",
+            q.angle_to(&expect)
+        );
+        #[cfg(dim3)]
+        assert!((q.norm() - 1.0).abs() < 1e-14);
+    }
+}
