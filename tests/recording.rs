@@ -1,7 +1,8 @@
 //! The recording pipeline end to end, through the binary: a short run writes an `.rrd` that is
 //! read back (entities, points) with the Python rerun-sdk and verified with `rerun rrd verify`;
 //! an interrupted run (SIGTERM) and a run stopped by the blow-up guard keep a complete,
-//! verifiable recording and a summary saying why they stopped.
+//! verifiable recording and a summary saying why they stopped; a run streamed with `--connect`
+//! to a live `rerun` server delivers what the file holds.
 //!
 //! Needs `pip install rerun-sdk==0.36.3` (.ci/run installs it). Outside CI, a machine without
 //! it skips the read-back with a message; under CI (env CI set) its absence fails the test.
@@ -383,4 +384,64 @@ fn cached_fill_and_saved_state_continue_the_run_exactly() {
     assert_eq!(resumed["discharged"], first["discharged"]);
     assert_eq!(resumed["particles_final"], first["particles_final"]);
     assert_eq!(resumed["wall_segments"], first["wall_segments"]);
+}
+
+/// The live view: a run streamed with `--connect` to a real `rerun` process (a gRPC server
+/// that saves what it receives, `rerun --port P --save FILE`) delivers every entity and row
+/// the run's own `.rrd` holds.
+#[test]
+fn connect_streams_to_a_live_rerun_what_the_file_holds() {
+    if !python_rerun() {
+        return;
+    }
+    let dir = scratch("live");
+    let scn = dir.join("tiny.toml");
+    std::fs::write(&scn, TINY).unwrap();
+    let (rrd, live) = (dir.join("tiny.rrd"), dir.join("live.rrd"));
+    // A free port, released for the server.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut server = Command::new("rerun")
+        .args(["--port", &port.to_string(), "--save"])
+        .arg(&live)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("rerun on the PATH (pip install rerun-sdk==0.36.3)");
+    let t0 = std::time::Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed().as_secs() < 30,
+            "rerun did not listen on {port}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let st = Command::new(bin())
+        .arg("run")
+        .arg(&scn)
+        .arg("--out")
+        .arg(&rrd)
+        .args(["--threads", "1", "--no-cache", "--connect"])
+        .arg(format!("rerun+http://127.0.0.1:{port}/proxy"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    // The run has flushed its stream; give the server a moment, then stop it (Ctrl-C).
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    // SAFETY: a plain signal to the child we started.
+    unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
+    let _ = server.wait();
+    let (file, streamed) = (read_back(&rrd), read_back(&live));
+    assert!(
+        file["entities"]["/silo/particles"].as_u64().unwrap() >= 11,
+        "{file}"
+    );
+    assert_eq!(
+        streamed["entities"], file["entities"],
+        "the live stream lacks rows the file has"
+    );
+    assert_eq!(streamed["last_points"], file["last_points"]);
 }
