@@ -56,36 +56,40 @@ pub fn stratum_colour(stratum: u8) -> [u8; 4] {
     }
 }
 
-/// The default layout: the silo beside the run's plots and, when measured, one wall-pressure
-/// plot per wall (a series per segment).
+/// The default layout: the silo, given half the window so the beans can be seen, beside the
+/// run's plots (the arch plot where an outlet is watched) and, when measured, one
+/// wall-pressure plot per wall (a series per segment).
 fn blueprint(scene: &SceneInfo) -> Blueprint {
     let silo = if scene.dimension == 3 {
         Spatial3DView::new("silo").with_origin("silo").into()
     } else {
         Spatial2DView::new("silo").with_origin("silo").into()
     };
-    let mut cols = vec![
-        silo,
-        Vertical::new([
-            TimeSeriesView::new("discharged")
-                .with_origin("plots/discharged")
-                .into(),
-            TimeSeriesView::new("particles")
-                .with_origin("plots/particles")
-                .into(),
-            TimeSeriesView::new("kinetic energy (J)")
-                .with_origin("plots/kinetic_energy")
-                .into(),
-            TimeSeriesView::new("max overlap / radius")
-                .with_origin("plots/max_overlap_ratio")
-                .into(),
+    let mut plots = vec![
+        TimeSeriesView::new("discharged")
+            .with_origin("plots/discharged")
+            .into(),
+        TimeSeriesView::new("particles")
+            .with_origin("plots/particles")
+            .into(),
+        TimeSeriesView::new("kinetic energy (J)")
+            .with_origin("plots/kinetic_energy")
+            .into(),
+        TimeSeriesView::new("max overlap / radius")
+            .with_origin("plots/max_overlap_ratio")
+            .into(),
+    ];
+    if scene.arch {
+        plots.push(
             TimeSeriesView::new("arch over the outlet (1 = arched)")
                 .with_origin("plots/arch_state")
                 .into(),
-        ])
-        .into(),
-    ];
+        );
+    }
+    let mut cols = vec![silo, Vertical::new(plots).into()];
+    let mut shares = vec![2.0, 1.0];
     if !scene.pressure_walls.is_empty() {
+        shares.push(1.0);
         cols.push(
             Vertical::new(scene.pressure_walls.iter().map(|w| {
                 TimeSeriesView::new(format!("{w}: normal pressure (Pa) per segment"))
@@ -95,7 +99,7 @@ fn blueprint(scene: &SceneInfo) -> Blueprint {
             .into(),
         );
     }
-    Blueprint::new(Horizontal::new(cols))
+    Blueprint::new(Horizontal::new(cols).with_column_shares(shares))
 }
 
 /// Sets the `sim_time` timeline; negative times (the settling before the gate opens) are kept,

@@ -30,6 +30,8 @@ pub struct SceneInfo {
     pub pressure_segments: usize,
     /// Whether particles are coloured by stratum once assigned.
     pub strata: bool,
+    /// Whether an arch detector watches an outlet (the arch plot and marks).
+    pub arch: bool,
 }
 
 /// One output frame of the simulation.

@@ -194,6 +194,7 @@ fn scene_info(scene: &Scene, scn: &Scenario) -> SceneInfo {
             .unwrap_or_default(),
         pressure_segments: scene.pressure.as_ref().map_or(0, |p| p.segments),
         strata: scn.strata_layer_m.is_some() || scn.strata_fill_period_s.is_some(),
+        arch: scene.arch.is_some(),
     }
 }
 
