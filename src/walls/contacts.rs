@@ -116,7 +116,9 @@ impl WallView {
 ///
 /// Corner rule: where two walls meet, a particle touching the shared end point of one wall
 /// and the middle of the other feels only the middle contact, and two end contacts at the same
-/// point count once; otherwise a polyline's joints would push twice.
+/// point count once; otherwise a polyline's joints would push twice. In 3-D the shared ends
+/// are also rims: a hopper cone's top rim is the cylinder's lower one, the gate disc's edge
+/// the cone's outlet rim.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn wall_contacts(
@@ -179,7 +181,7 @@ pub(crate) fn wall_contacts(
         let (w, h) = (hits[a].0, hits[a].1.unwrap());
         let wall = &walls[w];
         if wall.end_is_shared(h.part) {
-            let pt = wall.end_point(h.part).unwrap();
+            let pt = wall.end_point(&h, x).unwrap();
             let mut skip = false;
             for (b, hit) in hits.iter().enumerate().take(nh) {
                 if b == a {
@@ -188,7 +190,7 @@ pub(crate) fn wall_contacts(
                 let hb = hit.1.unwrap();
                 let other = &walls[hit.0];
                 let same_vertex = other
-                    .end_point(hb.part)
+                    .end_point(&hb, x)
                     .is_some_and(|q| (q - pt).norm() < 1e-12);
                 // Drop this end if the other wall has a middle contact, or the same vertex
                 // was already taken by an earlier hit.
@@ -230,7 +232,7 @@ pub(crate) fn wall_contacts(
                 s: h.s,
                 force: -cf.force,
                 normal: cf.force.dot(&h.n),
-                shear: -cf.force.dot(&wall.direction()),
+                shear: -cf.force.dot(&wall.direction_at(x)),
             };
         }
         no += 1;
@@ -248,4 +250,104 @@ pub(crate) fn wall_contacts(
 pub(crate) fn flag_crossing(flag: &AtomicU64, id: u32, wall: usize) {
     let v = (id as u64 + 1) << 32 | wall as u64;
     let _ = flag.compare_exchange(0, v, Ordering::Relaxed, Ordering::Relaxed);
+}
+
+#[cfg(all(test, dim3))]
+mod tests {
+    use super::*;
+    use crate::contact::Damping;
+    use crate::walls::{Wall, Walls};
+
+    /// A round silo's walls: a 45-degree hopper cone from r = 0.015 m at z = 0 to 0.05 m at
+    /// z = 0.035 m, the cylinder above it to z = 0.2 m, the gate disc across the outlet.
+    fn silo() -> Walls {
+        let o = Vector::zeros();
+        let mut w = Walls::default();
+        w.push(Wall::cone("hopper", o, (0.015, 0.0), (0.05, 0.035)));
+        w.push(Wall::cylinder("wall", o, 0.05, (0.035, 0.2)));
+        w.push(Wall::disc("gate", o, 0.0, (0.0, 0.015)));
+        w
+    }
+
+    /// The force of the walls on a bean of radius `r` at rest at `x`, and its contacts.
+    fn push(walls: &Walls, x: Vector, r: Real) -> (Vector, usize) {
+        let law = ContactLaw {
+            kn: 5.6645e4,
+            ks: 4.5314e4,
+            mu: 0.35,
+            damping: Damping::Gamma(0.0),
+        };
+        let dt = 1e-6;
+        let mut springs = [WallSpring::NONE; MAX_WALL_CONTACTS];
+        let (f, _, _) = wall_contacts(
+            &walls.list,
+            u64::MAX,
+            &law,
+            &LawLanes::new(&law, dt),
+            &x,
+            &Vector::zeros(),
+            ang_zero(),
+            r,
+            1e-4,
+            &mut springs,
+            dt,
+            Integrator::VelocityVerlet,
+            None,
+        );
+        (f, springs.iter().filter(|s| s.wall != u32::MAX).count())
+    }
+
+    #[test]
+    fn the_hopper_rims_are_shared() {
+        let w = silo();
+        let bits: Vec<u8> = w.list.iter().map(|w| w.shared).collect();
+        assert_eq!(bits, [0b11, 0b01, 0b10]);
+    }
+
+    #[test]
+    fn a_bean_at_the_hopper_top_feels_the_cylinder_alone() {
+        // The junction is a concave corner: near it a bean touches both faces, and both push
+        // (no rule applies). Beyond the cone's end (past the normal to the slant at its top
+        // rim, here 0.9 r from the rim up and slightly in) it touches the cone's top rim, which
+        // is the cylinder's lower rim, and the cylinder's face: only the face pushes,
+        // horizontally, k_n times the overlap (eq. 13).
+        let r = 0.003;
+        let dir = Vector::new(-0.3, 0.0, 1.0).normalize();
+        let x = Vector::new(0.05, 0.0, 0.035) + dir * 0.9 * r;
+        let w = silo();
+        let cone = w.list[0].closest(&x);
+        assert!(cone.dist < r && cone.part == WallPart::Rim(1), "{cone:?}");
+        let (f, n) = push(&w, x, r);
+        assert_eq!(n, 1);
+        let overlap = r - (0.05 - x.x);
+        assert!(
+            (f - Vector::new(-5.6645e4 * overlap, 0.0, 0.0)).norm() < 1e-9,
+            "{f}"
+        );
+    }
+
+    #[test]
+    fn a_bean_on_the_gate_by_the_outlet_rim_feels_the_gate_alone() {
+        // Past the normal to the slant at the outlet rim, 0.9 r from the rim: on the gate
+        // (0.4 r above it) and on the cone's lower rim, which is the gate's edge: the gate
+        // alone pushes, straight up.
+        let r = 0.003;
+        let dir = Vector::new(-1.0, 0.0, 0.5).normalize();
+        let x = Vector::new(0.015, 0.0, 0.0) + dir * 0.9 * r;
+        let w = silo();
+        let cone = w.list[0].closest(&x);
+        assert!(cone.dist < r && cone.part == WallPart::Rim(0), "{cone:?}");
+        let (f, n) = push(&w, x, r);
+        assert_eq!(n, 1);
+        assert!(
+            (f - Vector::new(0.0, 0.0, 5.6645e4 * (r - x.z))).norm() < 1e-9,
+            "{f}"
+        );
+        // With the gate open, the rim is the outlet's lip and pushes along the line from it.
+        let mut open = silo();
+        open.list[2].active = false;
+        let (f, n) = push(&open, x, r);
+        assert_eq!(n, 1);
+        assert!((f.normalize() - dir).norm() < 1e-12, "{f}");
+    }
 }

@@ -6,24 +6,42 @@
 //! coordinate for the pressure bins, and whether the closest point is on a face or at a
 //! vertex), whether a straight path went through it ([`Wall::crossed`], tunnelling), its
 //! bounding box (the wall masks) and its outline (the recording). The shapes, one file each:
-//! the segment (2-D, the paper's walls, [`segment`]) and the rectangle (3-D, [`rectangle`]);
-//! cylinders, cones and discs join as further variants of [`Shape`].
+//! the segment (2-D, the paper's walls, [`segment`]); in 3-D the rectangle ([`rectangle`]) and
+//! the round walls of a round silo about a vertical axis ([`round`]: what they share): the
+//! cylinder ([`cylinder`], touched from inside), the cone frustum of a hopper ([`cone`]) and the
+//! disc or annulus of a gate or a flat bottom ([`disc`]).
 //!
 //! In a step the wall loop ([`contacts`]) turns a hit into a force with
 //! [`crate::contact::contact_force`]; the tangential spring of a particle-wall contact is kept
 //! per particle, keyed by wall index. The forces on the walls are recorded for the pressure
 //! ([`forces`]).
 
+#[cfg(dim3)]
+pub mod cone;
 pub mod contacts;
+#[cfg(dim3)]
+pub mod cylinder;
+#[cfg(dim3)]
+pub mod disc;
 pub mod forces;
 #[cfg(dim3)]
 pub mod rectangle;
+#[cfg(dim3)]
+pub mod round;
 #[cfg(not(dim3))]
 pub mod segment;
 
 use crate::math::{Real, Vector};
 #[cfg(dim3)]
+use cone::Cone;
+#[cfg(dim3)]
+use cylinder::Cylinder;
+#[cfg(dim3)]
+use disc::Disc;
+#[cfg(dim3)]
 use rectangle::Rectangle;
+#[cfg(dim3)]
+use round::Circle;
 #[cfg(not(dim3))]
 use segment::Segment;
 
@@ -36,6 +54,9 @@ pub enum WallPart {
     Vertex(u8),
     /// An edge of a face (3-D shapes).
     Edge,
+    /// Rim circle `k` of a round wall (3-D): a cylinder's or a cone's lower (0) or upper (1)
+    /// end, a disc's inner (0) or outer (1) edge.
+    Rim(u8),
 }
 
 /// Where a particle is closest to a wall.
@@ -46,7 +67,8 @@ pub struct WallHit {
     /// Distance from the centre to the wall (m).
     pub dist: Real,
     /// The wall-local coordinate of the closest point (m), 0..[`Wall::extent`]: along a
-    /// segment from `a` (the paper's y_n, clamped).
+    /// segment from `a` (the paper's y_n, clamped), along a rectangle's first edge, the height
+    /// above a cylinder's or a cone's lower end, a disc's radius.
     pub s: Real,
     /// Which part of the wall.
     pub part: WallPart,
@@ -61,6 +83,15 @@ pub enum Shape {
     /// A rectangle (3-D).
     #[cfg(dim3)]
     Rectangle(Rectangle),
+    /// A vertical cylinder, touched from inside (3-D).
+    #[cfg(dim3)]
+    Cylinder(Cylinder),
+    /// A cone frustum about a vertical axis, touched from inside (3-D).
+    #[cfg(dim3)]
+    Cone(Cone),
+    /// A horizontal disc or annulus (3-D).
+    #[cfg(dim3)]
+    Disc(Disc),
 }
 
 /// A wall: a shape with a name, a velocity and an on/off state.
@@ -74,7 +105,8 @@ pub struct Wall {
     pub vel: Vector,
     /// Inactive walls (an open gate) take part in no contact.
     pub active: bool,
-    /// Per vertex (bit k), another wall shares it (for the corner rule of the wall contacts).
+    /// Per vertex (bit k), or per rim circle of a round wall (bit k for [`WallPart::Rim`]`(k)`),
+    /// another wall shares it (for the corner rule of the wall contacts).
     pub shared: u8,
 }
 
@@ -111,6 +143,37 @@ impl Wall {
         )
     }
 
+    /// A static, active vertical cylinder of radius `radius` about the axis through `axis`
+    /// (its height is not used), from height `z0` up to `z1` (m), touched from inside (3-D).
+    #[cfg(dim3)]
+    pub fn cylinder(
+        name: impl Into<String>,
+        axis: Vector,
+        radius: Real,
+        (z0, z1): (Real, Real),
+    ) -> Self {
+        Wall::of(name, Shape::Cylinder(Cylinder::new(axis, radius, z0, z1)))
+    }
+
+    /// A static, active cone frustum about the vertical axis through `axis`: radius `r0` at
+    /// height `z0` to `r1` at `z1` (m), touched from inside (3-D).
+    #[cfg(dim3)]
+    pub fn cone(
+        name: impl Into<String>,
+        axis: Vector,
+        lower: (Real, Real),
+        upper: (Real, Real),
+    ) -> Self {
+        Wall::of(name, Shape::Cone(Cone::new(axis, lower, upper)))
+    }
+
+    /// A static, active horizontal annulus between the radii `ri` (0 for a full disc) and `ro`
+    /// about the vertical axis through `axis`, at height `z` (m) (3-D).
+    #[cfg(dim3)]
+    pub fn disc(name: impl Into<String>, axis: Vector, z: Real, (ri, ro): (Real, Real)) -> Self {
+        Wall::of(name, Shape::Disc(Disc::new(axis, z, ri, ro)))
+    }
+
     /// Where the particle centre `x` is closest to the wall.
     #[inline(always)]
     pub fn closest(&self, x: &Vector) -> WallHit {
@@ -119,6 +182,12 @@ impl Wall {
             Shape::Segment(s) => s.closest(x),
             #[cfg(dim3)]
             Shape::Rectangle(r) => r.closest(x),
+            #[cfg(dim3)]
+            Shape::Cylinder(c) => c.closest(x),
+            #[cfg(dim3)]
+            Shape::Cone(c) => c.closest(x),
+            #[cfg(dim3)]
+            Shape::Disc(d) => d.closest(x),
         }
     }
 
@@ -129,10 +198,17 @@ impl Wall {
             Shape::Segment(s) => s.crossed(from, to),
             #[cfg(dim3)]
             Shape::Rectangle(r) => r.crossed(from, to),
+            #[cfg(dim3)]
+            Shape::Cylinder(c) => c.crossed(from, to),
+            #[cfg(dim3)]
+            Shape::Cone(c) => c.crossed(from, to),
+            #[cfg(dim3)]
+            Shape::Disc(d) => d.crossed(from, to),
         }
     }
 
-    /// Vertex `k` of the shape (a segment's ends, a rectangle's corners), if it has one.
+    /// Vertex `k` of the shape (a segment's ends, a rectangle's corners), if it has one (a
+    /// round wall has none: its ends are rims, [`Wall::rim`]).
     #[inline(always)]
     pub fn vertex(&self, k: usize) -> Option<Vector> {
         match &self.shape {
@@ -140,7 +216,26 @@ impl Wall {
             Shape::Segment(s) => s.vertices().get(k).copied(),
             #[cfg(dim3)]
             Shape::Rectangle(r) => r.corners().get(k).copied(),
+            #[cfg(dim3)]
+            Shape::Cylinder(_) | Shape::Cone(_) | Shape::Disc(_) => None,
         }
+    }
+
+    /// Rim circle `k` of a round wall ([`WallPart::Rim`]), if it has one of nonzero radius.
+    #[cfg(dim3)]
+    pub fn rim(&self, k: usize) -> Option<Circle> {
+        match &self.shape {
+            Shape::Rectangle(_) => None,
+            Shape::Cylinder(c) => c.rim(k),
+            Shape::Cone(c) => c.rim(k),
+            Shape::Disc(d) => d.rim(k),
+        }
+    }
+
+    /// The rim circles, by index (empty for a shape without them).
+    #[cfg(dim3)]
+    fn rims(&self) -> [Option<Circle>; 2] {
+        [self.rim(0), self.rim(1)]
     }
 
     /// The vertices of the shape.
@@ -151,6 +246,15 @@ impl Wall {
     /// The box that holds the wall: its lower and upper corners (m).
     #[inline(always)]
     pub fn bounds(&self) -> (Vector, Vector) {
+        match &self.shape {
+            #[cfg(dim3)]
+            Shape::Cylinder(c) => return c.bounds(),
+            #[cfg(dim3)]
+            Shape::Cone(c) => return c.bounds(),
+            #[cfg(dim3)]
+            Shape::Disc(d) => return d.bounds(),
+            _ => {}
+        }
         self.vertices().fold(
             (
                 Vector::repeat(Real::INFINITY),
@@ -167,33 +271,71 @@ impl Wall {
             Shape::Segment(s) => s.len,
             #[cfg(dim3)]
             Shape::Rectangle(r) => r.len_a,
+            #[cfg(dim3)]
+            Shape::Cylinder(c) => c.z1 - c.z0,
+            #[cfg(dim3)]
+            Shape::Cone(c) => c.z1 - c.z0,
+            #[cfg(dim3)]
+            Shape::Disc(d) => d.ro,
         }
     }
 
-    /// The point of the wall at coordinate `s` along [`Wall::direction`] (m).
+    /// The point of the wall at coordinate `s` along [`Wall::direction`] (m): on a round
+    /// wall, on its generator (a disc's radius) at azimuth 0 (+x).
     pub fn point_at(&self, s: Real) -> Vector {
         match &self.shape {
             #[cfg(not(dim3))]
             Shape::Segment(seg) => seg.a + seg.t * s,
             #[cfg(dim3)]
             Shape::Rectangle(r) => r.corner + r.ua * s,
+            #[cfg(dim3)]
+            Shape::Cylinder(c) => c.point_at(s),
+            #[cfg(dim3)]
+            Shape::Cone(c) => c.point_at(s),
+            #[cfg(dim3)]
+            Shape::Disc(d) => d.point_at(s),
         }
     }
 
     /// The direction along which the wall coordinate grows and the shear force is counted
-    /// (unit): a segment from `a` to `b`.
+    /// (unit): a segment from `a` to `b`; on a round wall, at azimuth 0 (+x) (see
+    /// [`Wall::direction_at`]).
     #[inline(always)]
     pub fn direction(&self) -> Vector {
+        self.direction_at(&self.point_at(0.0))
+    }
+
+    /// The direction of [`Wall::direction`] where the centre `x` touches the wall: a round
+    /// wall's generator in the meridian plane of `x`, upwards (a disc's radius, outwards).
+    #[inline(always)]
+    pub fn direction_at(&self, x: &Vector) -> Vector {
+        let _ = x;
         match &self.shape {
             #[cfg(not(dim3))]
             Shape::Segment(s) => s.t,
             #[cfg(dim3)]
             Shape::Rectangle(r) => r.ua,
+            #[cfg(dim3)]
+            Shape::Cylinder(_) => crate::math::along_up(1.0),
+            #[cfg(dim3)]
+            Shape::Cone(c) => c.direction_at(x),
+            #[cfg(dim3)]
+            Shape::Disc(d) => d.direction_at(x),
         }
     }
 
-    /// The outline to draw: a segment's two ends, a rectangle's corners closed.
+    /// The outline to draw: a segment's two ends, a rectangle's corners closed, a round wall's
+    /// rims with four generators (one polyline).
     pub fn outline(&self) -> Vec<Vector> {
+        match &self.shape {
+            #[cfg(dim3)]
+            Shape::Cylinder(c) => return c.outline(),
+            #[cfg(dim3)]
+            Shape::Cone(c) => return c.outline(),
+            #[cfg(dim3)]
+            Shape::Disc(d) => return d.outline(),
+            _ => {}
+        }
         let mut v: Vec<Vector> = self.vertices().collect();
         if v.len() > 2 {
             v.push(v[0]);
@@ -201,26 +343,34 @@ impl Wall {
         v
     }
 
-    /// Whether another wall shares the vertex a hit touches (false for any other hit).
+    /// Whether another wall shares the vertex or the rim a hit touches (false for any other
+    /// hit).
     #[inline(always)]
     pub fn end_is_shared(&self, part: WallPart) -> bool {
         match part {
-            WallPart::Vertex(k) => self.shared & (1 << k) != 0,
+            WallPart::Vertex(k) | WallPart::Rim(k) => self.shared & (1 << k) != 0,
             _ => false,
         }
     }
 
-    /// The vertex a hit touches, if it touches one.
+    /// The end point the hit `h` of the centre `x` touches, if it touches one: the vertex, or
+    /// the closest point of the rim (`x - n dist`).
     #[inline(always)]
-    pub fn end_point(&self, part: WallPart) -> Option<Vector> {
-        match part {
+    pub fn end_point(&self, h: &WallHit, x: &Vector) -> Option<Vector> {
+        match h.part {
             WallPart::Vertex(k) => self.vertex(k as usize),
+            WallPart::Rim(_) => Some(x - h.n * h.dist),
             _ => None,
         }
     }
 
-    /// Whether `pt` is one of the wall's vertices (within a picometre).
+    /// Whether `pt` is one of the wall's vertices (within a picometre), or lies on one of its
+    /// rims (within a nanometre).
     pub fn has_vertex(&self, pt: &Vector) -> bool {
+        #[cfg(dim3)]
+        if self.rims().iter().flatten().any(|c| c.holds(pt)) {
+            return true;
+        }
         self.vertices().any(|v| (v - pt).norm() < 1e-12)
     }
 }
@@ -240,10 +390,13 @@ impl Walls {
         self.list.len() - 1
     }
 
-    /// Recomputes which vertices are shared between walls (for the corner rule).
+    /// Recomputes which vertices (and rims of round walls) are shared between walls (for the
+    /// corner rule).
     pub fn update_shared(&mut self) {
         let eps = 1e-9;
         let verts: Vec<Vec<Vector>> = self.list.iter().map(|w| w.vertices().collect()).collect();
+        #[cfg(dim3)]
+        let rims: Vec<[Option<Circle>; 2]> = self.list.iter().map(|w| w.rims()).collect();
         for (i, wall) in self.list.iter_mut().enumerate() {
             let mut shared = 0u8;
             for (k, v) in verts[i].iter().enumerate() {
@@ -251,6 +404,15 @@ impl Walls {
                     .iter()
                     .enumerate()
                     .any(|(j, vs)| j != i && vs.iter().any(|p| (p - v).norm() < eps));
+                shared |= (elsewhere as u8) << k;
+            }
+            #[cfg(dim3)]
+            for (k, c) in rims[i].iter().enumerate() {
+                let Some(c) = c else { continue };
+                let elsewhere = rims
+                    .iter()
+                    .enumerate()
+                    .any(|(j, cs)| j != i && cs.iter().flatten().any(|o| o.same(c)));
                 shared |= (elsewhere as u8) << k;
             }
             wall.shared = shared;
