@@ -149,7 +149,7 @@ pub struct World {
     acc: Vec<PairSum>,
     /// Per pair part, the particle slots its pairs touch (only these sums are kept).
     part_slots: Vec<std::ops::Range<usize>>,
-    /// Lowest particle centre height y (m) after the last position update, so that removal
+    /// Lowest particle centre height (m, along `UP`) after the last position update, so that removal
     /// below the outlet scans the particles only when one is low enough.
     lowest_y: Real,
     /// Per span of the team's particle loops (one per thread), its lowest height (m).
@@ -283,8 +283,9 @@ impl World {
         self.lowest_y = Real::NEG_INFINITY;
     }
 
-    /// A lower bound on the particles' centre heights y (m): exact after a step, minus
-    /// infinity when unknown (particles were added or moved by hand since).
+    /// A lower bound on the particles' centre heights (m, along [`crate::math::UP`]: y in
+    /// 2-D, z in 3-D): exact after a step, minus infinity when unknown (particles were added
+    /// or moved by hand since).
     pub fn lowest_y(&self) -> Real {
         self.lowest_y
     }

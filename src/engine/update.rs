@@ -4,7 +4,7 @@ use super::sums::Sums;
 use super::UPDATE_BLOCK;
 use crate::engine::particles::Particles;
 use crate::integrate::{self, Integrator, TwoStep, VerletRun};
-use crate::math::{AngVector, Real, Vector};
+use crate::math::{AngVector, Real, Vector, UP};
 use crate::parallel::SharedMut;
 use std::ops::Range;
 
@@ -147,7 +147,7 @@ impl UpdateView {
                         self.first_two_step,
                     );
                     moved |= (x[b] - xb[i]).norm_squared() > self.half_skin2;
-                    lowest = lowest.min(x[b].y);
+                    lowest = lowest.min(x[b][UP]);
                 }
             }
         }

@@ -20,7 +20,7 @@
 //! The per-particle update functions here are called from the particle loop of
 //! [`crate::engine::World::step`].
 
-use crate::math::{AngVector, Real, Vector};
+use crate::math::{AngVector, Real, Vector, UP};
 
 /// Time integration scheme.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -198,7 +198,7 @@ pub struct VerletRun<'a> {
 pub struct DriftReport {
     /// Some particle ended farther than the limit from its reference position.
     pub moved: bool,
-    /// The lowest centre height y after the drift (m).
+    /// The lowest centre height after the drift (m): its component along [`UP`].
     pub lowest: Real,
 }
 
@@ -434,7 +434,8 @@ mod avx2 {
     }
 }
 
-/// Whether some `x` lies farther than `sqrt(limit2)` from its `x_ref`, and the lowest `x.y`.
+/// Whether some `x` lies farther than `sqrt(limit2)` from its `x_ref`, and the lowest height
+/// `x[UP]` (y in 2-D, z in 3-D).
 /// Kept out of the update loop, whose running minimum (a reduction in order) would stop it
 /// from vectorising: here eight lanes keep their own minimum and flag, exact in any order.
 #[inline(always)]
@@ -446,7 +447,7 @@ fn drift_report(x: &[Vector], x_ref: &[Vector], limit2: Real) -> DriftReport {
     let lane = |low: &mut Real, moved: &mut bool, x: &Vector, r: &Vector| {
         *moved |= (x - r).norm_squared() > limit2;
         // A select, not `min`: NaN positions are caught by the blow-up checks.
-        *low = if x.y < *low { x.y } else { *low };
+        *low = if x[UP] < *low { x[UP] } else { *low };
     };
     for (xs, rs) in xc.iter().zip(rc) {
         for l in 0..L {

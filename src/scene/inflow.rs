@@ -12,14 +12,15 @@ use crate::config::SizeClass;
 use crate::engine::particles::{MassModel, ParticleInit, Particles};
 use crate::engine::World;
 use crate::math::rng::Rng;
-use crate::math::{ang_zero, in_plane, Real, Vector};
+use crate::math::{ang_zero, in_plane, Real, Vector, UP};
 use crate::scene::process::{Process, RunLog};
 use crate::walls::Walls;
 
 /// Attempts at a free spot per particle and step.
 const ATTEMPTS: usize = 30;
 
-/// A rectangle where particles are inserted (m).
+/// A rectangle where particles are inserted (m): x across and y up in 2-D; in 3-D it lies in
+/// the vertical x-z plane through the origin ([`in_plane`]), y its height.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Band {
     /// Left edge (m).
@@ -48,7 +49,7 @@ pub fn find_free_spot(
         let y = band.y0 + r + (band.y1 - band.y0 - 2.0 * r).max(0.0) * rng.uniform();
         let c = in_plane(x, y);
         let free = p.pos.iter().zip(&p.radius).all(|(q, &rq)| {
-            let dy = q.y - y;
+            let dy = q[UP] - y;
             dy.abs() >= r + rmax || (q - c).norm_squared() >= (r + rq) * (r + rq)
         });
         if free

@@ -5,14 +5,14 @@ use crate::config::DischargeMode;
 use crate::engine::particles::{MassModel, ParticleInit};
 use crate::engine::World;
 use crate::math::rng::Rng;
-use crate::math::{ang_zero, Real, Vector};
+use crate::math::{ang_zero, Real, Vector, UP};
 use crate::scene::inflow::{find_free_spot, Band};
 use crate::scene::process::{Process, RunLog};
 
 /// Discharge below the outlet: particles falling below `y_remove` are counted and removed, and in
 /// constant mass-flow mode queued to re-enter at the top (keeping size and stratum).
 pub struct Outflow {
-    /// Removal height (m).
+    /// Removal height (m, along `UP`: below the outlet plane).
     pub y_remove: Real,
     /// Varied or constant mass flow.
     pub mode: DischargeMode,
@@ -96,7 +96,7 @@ impl Process for Outflow {
             return; // nobody is low enough: skip the scan
         }
         for i in 0..w.particles.len() {
-            if w.particles.pos[i].y < self.y_remove && !w.particles.remove[i] {
+            if w.particles.pos[i][UP] < self.y_remove && !w.particles.remove[i] {
                 if w.time >= 0.0 && self.mode != DischargeMode::Closed {
                     log.discharged += 1;
                     log.discharged_mass += w.particles.mass[i];

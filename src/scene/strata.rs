@@ -3,7 +3,7 @@
 //! recording shows the interfaces turning into a V and the zig-zag flow.
 
 use crate::engine::World;
-use crate::math::Real;
+use crate::math::{Real, UP};
 use crate::scene::process::{Process, RunLog};
 
 /// Stratum of a particle at height `y` (m) for layers of `layer_height` (m): 1 or 2.
@@ -35,7 +35,7 @@ impl Process for Strata {
     fn before_step(&mut self, w: &mut World, log: &mut RunLog) {
         if !self.done && w.time >= -0.5 * w.dt {
             for i in 0..w.particles.len() {
-                w.particles.stratum[i] = stratum_of(w.particles.pos[i].y, self.layer_height);
+                w.particles.stratum[i] = stratum_of(w.particles.pos[i][UP], self.layer_height);
             }
             self.done = true;
             log.events.push((
