@@ -13,8 +13,11 @@ pub mod check;
 pub mod errors;
 pub(crate) mod fields;
 pub mod read;
+mod read_silo;
 pub(crate) mod schema;
 pub mod silo;
+#[cfg(dim3)]
+pub mod silo3d;
 pub mod time_step;
 
 pub use errors::ScenarioError;

@@ -3,11 +3,12 @@
 
 use super::errors::{key_at, ScenarioError};
 use super::fields::Ctx;
+use super::read_silo::silo;
 use super::schema::{
-    ArchSec, BodySec, DischargeSec, File, FillSec, ParticlesSec, PressureSec, SiloSec, TimeSec,
-    ViewSec, WallSec,
+    ArchSec, BodySec, DischargeSec, File, FillSec, ParticlesSec, PressureSec, TimeSec, ViewSec,
+    WallSec,
 };
-use super::silo::{AngleFrom, Silo};
+use super::silo::Silo;
 use super::{
     DischargeMode, Fill, FillMethod, PressureConfig, Scenario, SizeClass, TABLE1_PP, TABLE1_PW,
 };
@@ -208,66 +209,6 @@ fn time(
     Ok((dt, duration, integrator, auto))
 }
 
-/// `[silo]`: the paper's silo (2-D), and the removal depth below its outlet (m).
-fn silo(cx: &Ctx, s: Option<&SiloSec>) -> Result<(Option<Silo>, Real), ScenarioError> {
-    let Some(s) = s else {
-        return Ok((None, 0.05));
-    };
-    if DIM != 2 {
-        return Err(cx.err(
-            "silo",
-            "a 3-D silo (cylinder and cone) is not available yet: a 3-D scene takes `[[bodies]]`",
-        ));
-    }
-    let width = cx.positive("silo.width_m", s.width_m)?;
-    let height = cx.positive("silo.height_m", s.height_m)?;
-    let outlet = cx.positive("silo.outlet_width_m", s.outlet_width_m)?;
-    if outlet >= width {
-        return Err(cx.err(
-            "silo.outlet_width_m",
-            format!("the outlet ({outlet} m) must be narrower than the silo ({width} m)"),
-        ));
-    }
-    let angle_from = match s.angle_from.as_deref() {
-        None | Some("horizontal") => AngleFrom::Horizontal,
-        Some("vertical") => AngleFrom::Vertical,
-        Some(o) => {
-            return Err(cx.err(
-                "silo.angle_from",
-                format!("\"{o}\": use \"horizontal\" or \"vertical\""),
-            ))
-        }
-    };
-    let a = s.hopper_angle_deg;
-    if !(0.0..90.0).contains(&a) {
-        return Err(cx.err(
-            "silo.hopper_angle_deg",
-            format!("must be at least 0 (a flat bottom) and below 90 degrees, got {a}"),
-        ));
-    }
-    let silo = Silo {
-        width,
-        height,
-        hopper_angle_deg: a,
-        angle_from,
-        outlet_width: outlet,
-    };
-    if silo.hopper_height() >= height {
-        return Err(cx.err(
-            "silo.hopper_angle_deg",
-            format!(
-                "the hopper ({:.3} m high) does not fit under the silo's height ({height} m): lower the angle or raise `height_m`",
-                silo.hopper_height()
-            ),
-        ));
-    }
-    let removal = match s.removal_depth_m {
-        Some(d) => cx.positive("silo.removal_depth_m", d)?,
-        None => 0.05,
-    };
-    Ok((Some(silo), removal))
-}
-
 /// `[particles]`: density (kg/m^3), mass model, size classes and how they are placed.
 fn particles(
     cx: &Ctx,
@@ -368,6 +309,10 @@ fn fill_method(
                 settle_damping,
             })
         }
+        "inflow" if DIM == 3 => Err(cx.err(
+            "particles.fill.method",
+            "an inflow fill is not available in 3-D yet: use method = \"lattice\" (a lattice that settles) or \"state\"",
+        )),
         "inflow" => {
             let unused = [
                 ("settle_s", f.settle_s.is_some()),
@@ -380,11 +325,11 @@ fn fill_method(
                 .ok_or_else(|| cx.err(sec, "method = \"inflow\" needs `rate_ml_s` (ml/s)"))?;
             let inlet = match f.inlet_width_m {
                 Some(w) => cx.positive("particles.fill.inlet_width_m", w)?,
-                None => s.width,
+                None => s.span(),
             };
             let dmax = classes.iter().map(|c| c.diameter).fold(0.0, Real::max);
-            if inlet > s.width || inlet < 2.0 * dmax {
-                return Err(cx.err("particles.fill.inlet_width_m", format!("must be between two particle diameters ({:.4} m) and the silo width ({} m)", 2.0 * dmax, s.width)));
+            if inlet > s.span() || inlet < 2.0 * dmax {
+                return Err(cx.err("particles.fill.inlet_width_m", format!("must be between two particle diameters ({:.4} m) and the silo width ({} m)", 2.0 * dmax, s.span())));
             }
             Ok(FillMethod::Inflow {
                 rate_ml_s: cx.positive("particles.fill.rate_ml_s", rate)?,
@@ -614,6 +559,12 @@ fn arch(
     if !has_silo || discharge == DischargeMode::Closed {
         if a.is_some_and(|a| a.detect == Some(true)) {
             return Err(cx.err("arch.detect", "arch detection needs a silo whose outlet opens (discharge mode \"varied\" or \"constant\")"));
+        }
+        return Ok(None);
+    }
+    if DIM == 3 {
+        if a.is_some_and(|a| a.detect == Some(true)) {
+            return Err(cx.err("arch.detect", "arch detection over a round outlet is not available in 3-D yet: leave `[arch]` out (the summary's discharge series shows a clog)"));
         }
         return Ok(None);
     }

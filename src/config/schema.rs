@@ -107,11 +107,17 @@ impl<'de> Deserialize<'de> for DtSec {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct SiloSec {
-    pub(crate) width_m: Real,
+    /// Inner width (m), 2-D.
+    pub(crate) width_m: Option<Real>,
+    /// Inner diameter of the cylinder (m), 3-D.
+    pub(crate) diameter_m: Option<Real>,
     pub(crate) height_m: Real,
     pub(crate) hopper_angle_deg: Real,
     pub(crate) angle_from: Option<String>,
-    pub(crate) outlet_width_m: Real,
+    /// Outlet width (m), 2-D.
+    pub(crate) outlet_width_m: Option<Real>,
+    /// Outlet diameter (m), 3-D.
+    pub(crate) outlet_diameter_m: Option<Real>,
     /// Depth below the outlet plane at which discharged particles are removed (m).
     pub(crate) removal_depth_m: Option<Real>,
 }

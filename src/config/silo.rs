@@ -10,10 +10,19 @@
 //! default, so 15 degrees is a nearly flat bottom and 60 a steep hopper; this fits the text
 //! (a higher angle discharges faster with a V-shaped interface). The reading from the vertical is
 //! reachable with `angle_from = "vertical"`.
+//!
+//! The 3-D engine's silo, a cylinder over a conical hopper with a round outlet, is
+//! [`crate::config::silo3d`]; there `Silo` and its wall names are that one's, with the same
+//! methods (`slope`, `hopper_height`, `walls`, `contains`, `across`, `span`).
 
-use crate::math::{Real, Vector};
+use crate::math::Real;
+#[cfg(not(dim3))]
+use crate::math::Vector;
 #[cfg(not(dim3))]
 use crate::walls::Wall;
+
+#[cfg(dim3)]
+pub use super::silo3d::{Silo, SIDE_WALLS, SILO_WALLS};
 
 /// Which direction the hopper angle is measured from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,7 +33,17 @@ pub enum AngleFrom {
     Vertical,
 }
 
+/// Slope of hopper walls from the horizontal (radians) for a hopper angle of `deg` degrees
+/// measured from `from`.
+pub fn slope_of(deg: Real, from: AngleFrom) -> Real {
+    match from {
+        AngleFrom::Horizontal => deg.to_radians(),
+        AngleFrom::Vertical => (90.0 - deg).to_radians(),
+    }
+}
+
 /// The silo's shape.
+#[cfg(not(dim3))]
 #[derive(Clone, Debug, PartialEq)]
 pub struct Silo {
     /// Inner width W (m).
@@ -40,6 +59,7 @@ pub struct Silo {
 }
 
 /// Names of the silo's walls, in the order [`Silo::walls`] returns them.
+#[cfg(not(dim3))]
 pub const SILO_WALLS: [&str; 5] = [
     "left_wall",
     "left_hopper",
@@ -48,13 +68,26 @@ pub const SILO_WALLS: [&str; 5] = [
     "gate",
 ];
 
+/// The side walls a bean outside the silo's footprint below its top went through: the left
+/// and the right one.
+#[cfg(not(dim3))]
+pub const SIDE_WALLS: (&str, &str) = ("left_wall", "right_wall");
+
+#[cfg(not(dim3))]
 impl Silo {
     /// Slope of the hopper walls from the horizontal (radians).
     pub fn slope(&self) -> Real {
-        match self.angle_from {
-            AngleFrom::Horizontal => self.hopper_angle_deg.to_radians(),
-            AngleFrom::Vertical => (90.0 - self.hopper_angle_deg).to_radians(),
-        }
+        slope_of(self.hopper_angle_deg, self.angle_from)
+    }
+
+    /// The silo's inside across along x (m): from 0 to W.
+    pub fn across(&self) -> (Real, Real) {
+        (0.0, self.width)
+    }
+
+    /// Its width, W (m).
+    pub fn span(&self) -> Real {
+        self.width
     }
 
     /// Height of the hopper section above the outlet plane (m).
@@ -69,7 +102,6 @@ impl Silo {
     }
 
     /// The walls: side walls, hopper walls, and the gate across the outlet (last).
-    #[cfg(not(dim3))]
     /// Each wall runs from its lower end to its upper end (the gate from left to right), so a
     /// wall's coordinate `s` grows upwards, as the paper counts its 10 segments.
     pub fn walls(&self) -> Vec<Wall> {

@@ -24,7 +24,7 @@
 //! the same beans at the same steps as the uninterrupted one).
 
 use crate::engine::{Crossing, World};
-use crate::math::{Real, Vector};
+use crate::math::{Real, Vector, DIM, UP};
 use crate::scene::process::RunLog;
 
 /// How far beyond the box of a wall-bounded scene a bean must be to count as gone (m), at least.
@@ -33,8 +33,9 @@ pub const BOX_MARGIN_M: Real = 0.1;
 /// The open boundaries of a scene.
 #[derive(Clone, Debug, PartialEq)]
 pub enum OpenBoundaries {
-    /// A silo open at the top: its footprint is 0 <= x <= `width_m`, its side walls end at
-    /// `height_m` (m); `left_wall` and `right_wall` are their indices among the world's walls.
+    /// A silo open at the top: its footprint is 0 <= x <= `width_m` (in 3-D the disc of that
+    /// diameter about the z axis), its side walls end at `height_m` (m); `side_walls` are their
+    /// indices among the world's walls (the cylinder twice in 3-D).
     SiloTop {
         /// Inner width (m).
         width_m: Real,
@@ -89,7 +90,7 @@ impl OpenBoundaries {
         OpenBoundaries::Box {
             lo,
             hi,
-            open_above: w.gravity.y < 0.0,
+            open_above: w.gravity[UP] < 0.0,
         }
     }
 
@@ -102,21 +103,20 @@ impl OpenBoundaries {
                 height_m,
                 side_walls,
             } => {
-                let (left, right) = (x.x < -r, x.x > width_m + r);
+                let (left, right) = outside_footprint(width_m, x, r);
                 if !(left || right) {
                     return Ok(None);
                 }
-                if x.y < height_m - 4.0 * r {
+                if x[UP] < height_m - 4.0 * r {
                     return Err(if left { side_walls.0 } else { side_walls.1 });
                 }
                 Ok(Some(Gone::OverTheTop))
             }
             OpenBoundaries::Box { lo, hi, open_above } => {
                 let m = BOX_MARGIN_M.max(20.0 * r);
-                let out = x.x < lo.x - m
-                    || x.x > hi.x + m
-                    || x.y < lo.y - m
-                    || (!open_above && x.y > hi.y + m);
+                // Below or beside the box; above it too unless gravity points down.
+                let out = (0..DIM)
+                    .any(|d| x[d] < lo[d] - m || x[d] > hi[d] + m && (d != UP || !open_above));
                 Ok(out.then_some(Gone::OutOfTheScene))
             }
         }
@@ -164,6 +164,17 @@ impl OpenBoundaries {
         }
         removed
     }
+}
+
+/// Whether a bean at `x` of radius `r` lies beyond the left and the right side of a silo of
+/// width `width_m` (m): x < 0 or x > W in 2-D; in 3-D beyond the cylinder of diameter
+/// `width_m` about the z axis, reported as the left side (the one side wall).
+#[inline]
+fn outside_footprint(width_m: Real, x: &Vector, r: Real) -> (bool, bool) {
+    #[cfg(not(dim3))]
+    return (x.x < -r, x.x > width_m + r);
+    #[cfg(dim3)]
+    (x.x.hypot(x.y) > 0.5 * width_m + r, false)
 }
 
 #[cfg(all(test, not(dim3)))]

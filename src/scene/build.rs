@@ -11,8 +11,6 @@ impl Scenario {
     /// All walls of the scene: the silo's (gate last among them) and then the extra ones.
     pub fn all_walls(&self) -> Walls {
         let mut w = Walls::default();
-        // (A silo is 2-D: the 3-D reader refuses one.)
-        #[cfg(not(dim3))]
         if let Some(s) = &self.silo {
             for wall in s.walls() {
                 w.push(wall);

@@ -34,11 +34,16 @@ pub use process::{Process, RunLog, WARNING};
 pub use run::{run, settled, RunOptions, StartFrom, Stop};
 pub use saved::{check_start, fill_cache_key, fill_cache_path, SavedState, STATE_FORMAT};
 
+use crate::config::silo::SIDE_WALLS;
 use crate::config::DischargeMode;
 use crate::config::{FillMethod, Scenario};
 use crate::engine::World;
-use crate::math::{along_up, in_plane, Real};
-use crate::measure::arch::{ArchDetector, Outlet};
+#[cfg(not(dim3))]
+use crate::math::in_plane;
+use crate::math::{along_up, Real};
+use crate::measure::arch::ArchDetector;
+#[cfg(not(dim3))]
+use crate::measure::arch::Outlet;
 use crate::measure::pressure::WallPressure;
 use crate::scene::boundary::OpenBoundaries;
 use crate::scene::inflow::{Band, Inflow};
@@ -98,7 +103,8 @@ pub fn setup(scn: &Scenario) -> Scene {
             } => {
                 let s = silo.expect("validated: a fill has a silo");
                 let dmax = fill.classes.iter().map(|c| c.diameter).fold(0.0, Real::max);
-                let c = 0.5 * s.width;
+                let (x0, x1) = s.across();
+                let c = 0.5 * (x0 + x1);
                 let band = Band {
                     x0: c - 0.5 * inlet_width_m,
                     x1: c + 0.5 * inlet_width_m,
@@ -129,12 +135,14 @@ pub fn setup(scn: &Scenario) -> Scene {
             procs.push(Box::new(Strata::new(h)));
         }
         let dmax = scn.class_diameters().into_iter().fold(0.006, Real::max);
+        let (x0, x1) = s.across();
         procs.push(Box::new(Outflow::new(
             -scn.removal_depth,
             scn.discharge,
+            // (In 3-D in the x-z plane through the axis.)
             Band {
-                x0: 0.0,
-                x1: s.width,
+                x0,
+                x1,
                 y0: s.height - 3.0 * dmax,
                 y1: s.height - 0.5 * dmax,
             },
@@ -152,6 +160,10 @@ pub fn setup(scn: &Scenario) -> Scene {
             .collect();
         WallPressure::new(&w, walls, pc.segments, pc.thickness_m, pc.window)
     });
+    // (The reader gives no arch settings in 3-D.)
+    #[cfg(dim3)]
+    let arch = None;
+    #[cfg(not(dim3))]
     let arch = match (scn.arch, silo) {
         (Some(settings), Some(s)) => {
             let (xl, xr) = s.outlet_lips();
@@ -172,8 +184,9 @@ pub fn setup(scn: &Scenario) -> Scene {
         }
         _ => None,
     };
-    let boundaries = match (silo, w.walls.find("left_wall"), w.walls.find("right_wall")) {
-        (Some(s), Some(l), Some(r)) => OpenBoundaries::silo(s.width, s.height, (l, r)),
+    let (left, right) = SIDE_WALLS;
+    let boundaries = match (silo, w.walls.find(left), w.walls.find(right)) {
+        (Some(s), Some(l), Some(r)) => OpenBoundaries::silo(s.span(), s.height, (l, r)),
         _ => OpenBoundaries::scene_box(&w),
     };
     Scene {
