@@ -1,7 +1,8 @@
 //! The round walls of the 3-D engine (cylinder, cone, disc) in use, against analytic values:
 //! a sphere dropped on the inside of a hopper cone rolls down into the closed outlet and the
 //! walls then carry its weight; a pile settled in a cylinder on a disc floor weighs on the walls
-//! exactly its weight (with whatever share the cylinder carries by friction); a bean running
+//! exactly its weight (with whatever share the cylinder carries by friction), which its
+//! floor's ring pressures times their areas hold; a bean running
 //! round the inside of a cylinder is held on its circle by m v^2 / rho (the wall's normal force
 //! alone when sliding), rolls there with the spin that rolling on two walls needs, and never
 //! goes through; and the wall masks find a bean deep inside a cylinder far from it.
@@ -13,6 +14,7 @@ use siloflow::engine::particles::{MassModel, ParticleInit, Particles};
 use siloflow::engine::World;
 use siloflow::integrate::Integrator;
 use siloflow::math::{Real, Vector, PI};
+use siloflow::measure::pressure::WallPressure;
 use siloflow::walls::forces::WallForce;
 use siloflow::walls::{Wall, Walls};
 
@@ -177,12 +179,28 @@ fn a_pile_in_a_cylinder_on_a_disc_floor_weighs_its_weight_on_the_walls() {
     let weight = total_mass(&w) * G;
     let (mut floor, mut side) = (0.0, 0.0);
     let n = 4000;
+    // The floor's pressure in 6 rings (and the cylinder's in 6 bands of height).
+    let mut pressure = WallPressure::new(&w, vec![0, 1], 6, 1.0, (Real::MIN, Real::MAX));
     for _ in 0..n {
         w.step();
+        pressure.accumulate(&w);
         let f = wall_forces(&w);
         side -= f[0].z;
         floor -= f[1].z;
     }
+    // The rings' mean pressures times their areas add up to the floor's load.
+    let rings = pressure.summary(&w);
+    let ring_load: Real = rings
+        .iter()
+        .filter(|s| s.wall == "floor")
+        .map(|s| {
+            let (a, b) = (
+                s.index as Real * radius / 6.0,
+                (s.index + 1) as Real * radius / 6.0,
+            );
+            s.mean_normal_pressure_pa * PI * (b * b - a * a)
+        })
+        .sum();
     let (side, floor) = (side / n as Real, floor / n as Real);
     let total = side + floor;
     eprintln!(
@@ -196,6 +214,10 @@ fn a_pile_in_a_cylinder_on_a_disc_floor_weighs_its_weight_on_the_walls() {
     assert!(
         (total - weight).abs() < 0.01 * weight,
         "walls carry {total} N of {weight} N"
+    );
+    assert!(
+        (ring_load - floor).abs() < 1e-9 * floor,
+        "the floor's rings hold {ring_load} N of {floor} N"
     );
     assert!(w.crossing().is_none());
     assert!(w

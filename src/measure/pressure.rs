@@ -2,8 +2,11 @@
 //! the particle-wall contact forces of every step are binned by where they touch (eq. 18:
 //! force per unit wall length). A force per length (N/m) becomes a pressure (Pa) by dividing by
 //! the thickness of the 2-D slice (`thickness_m`; default the fill's mean particle diameter,
-//! the depth a layer of sphere-mass beans occupies). The normal part is what pushes into the
-//! wall; the shear part is along it, from its end `a` to `b` (upwards for the silo's walls).
+//! the depth a layer of sphere-mass beans occupies). In 3-D a wall's segments are bands of it
+//! (of its first edge for a rectangle, of height for a cylinder or a cone, of radius for a
+//! disc) and a force becomes a pressure by dividing by the band's area; the thickness is not
+//! used. The normal part is what pushes into the wall; the shear part is along it, from its end
+//! `a` to `b` (upwards for the silo's walls, along the generator for a round one).
 //!
 //! [`WallPressure::accumulate`] runs after every step when pressure is recorded (and only
 //! then), or [`WallPressure::accumulate_logged`] after steps made in one job, on each of their
@@ -142,12 +145,21 @@ impl WallPressure {
         }
     }
 
-    fn to_pa(&self, world: &World, k: usize, force_sum: Real, steps: u64) -> Real {
+    /// The mean pressure (Pa) of segment `i` of measured wall `k` from the sum of its forces
+    /// (N) over `steps` steps: per unit length over the slice thickness in 2-D, per unit area
+    /// of the segment's band in 3-D ([`crate::walls::Wall::band_area`]; zero where the band
+    /// holds none of the wall, an annulus's hole).
+    fn to_pa(&self, world: &World, k: usize, i: usize, force_sum: Real, steps: u64) -> Real {
         if steps == 0 {
             return 0.0;
         }
-        let len = world.walls.list[self.walls[k]].extent() / self.segments as Real;
-        force_sum / steps as Real / len / self.thickness
+        let wall = &world.walls.list[self.walls[k]];
+        let len = wall.extent() / self.segments as Real;
+        match wall.band_area(len * i as Real, len * (i + 1) as Real) {
+            Some(area) if area > 0.0 => force_sum / steps as Real / area,
+            Some(_) => 0.0,
+            None => force_sum / steps as Real / len / self.thickness,
+        }
     }
 
     /// Mean pressures since the last call, per wall; resets the frame accumulators.
@@ -159,11 +171,13 @@ impl WallPressure {
                 wall: world.walls.list[w].name.clone(),
                 normal_pa: self.frame_n[r.clone()]
                     .iter()
-                    .map(|&f| self.to_pa(world, k, f, self.frame_steps) as f32)
+                    .enumerate()
+                    .map(|(i, &f)| self.to_pa(world, k, i, f, self.frame_steps) as f32)
                     .collect(),
                 shear_pa: self.frame_s[r]
                     .iter()
-                    .map(|&f| self.to_pa(world, k, f, self.frame_steps) as f32)
+                    .enumerate()
+                    .map(|(i, &f)| self.to_pa(world, k, i, f, self.frame_steps) as f32)
                     .collect(),
             });
         }
@@ -188,8 +202,8 @@ impl WallPressure {
                     index: i,
                     a_m: [a.x, a.y],
                     b_m: [b.x, b.y],
-                    mean_normal_pressure_pa: self.to_pa(world, k, self.win_n[q], self.win_steps),
-                    mean_shear_pressure_pa: self.to_pa(world, k, self.win_s[q], self.win_steps),
+                    mean_normal_pressure_pa: self.to_pa(world, k, i, self.win_n[q], self.win_steps),
+                    mean_shear_pressure_pa: self.to_pa(world, k, i, self.win_s[q], self.win_steps),
                 });
             }
         }

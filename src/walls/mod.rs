@@ -280,6 +280,33 @@ impl Wall {
         }
     }
 
+    /// The area of the wall between the coordinates `s0` and `s1` (m^2), in 3-D: a band of a
+    /// rectangle across its second edge, of a cylinder 2 pi R (s1 - s0), of a cone between
+    /// those heights pi (r(s0) + r(s1)) times its slant length, of a disc the annulus between
+    /// those radii (within ri..ro). None for a 2-D segment, whose pressure needs the slice
+    /// thickness.
+    pub fn band_area(&self, s0: Real, s1: Real) -> Option<Real> {
+        let _ = (s0, s1);
+        match &self.shape {
+            #[cfg(not(dim3))]
+            Shape::Segment(_) => None,
+            #[cfg(dim3)]
+            Shape::Rectangle(r) => Some(r.len_b * (s1 - s0)),
+            #[cfg(dim3)]
+            Shape::Cylinder(c) => Some(2.0 * crate::math::PI * c.radius * (s1 - s0)),
+            #[cfg(dim3)]
+            Shape::Cone(c) => {
+                let (ra, rb) = (c.radius_at(c.z0 + s0), c.radius_at(c.z0 + s1));
+                Some(crate::math::PI * (ra + rb) * (s1 - s0) / c.t.1)
+            }
+            #[cfg(dim3)]
+            Shape::Disc(d) => {
+                let (a, b) = (s0.max(d.ri), s1.min(d.ro));
+                Some(crate::math::PI * (b * b - a * a).max(0.0))
+            }
+        }
+    }
+
     /// The point of the wall at coordinate `s` along [`Wall::direction`] (m): on a round
     /// wall, on its generator (a disc's radius) at azimuth 0 (+x).
     pub fn point_at(&self, s: Real) -> Vector {
@@ -432,5 +459,49 @@ impl Walls {
     /// Index of the wall with this name.
     pub fn find(&self, name: &str) -> Option<usize> {
         self.list.iter().position(|w| w.name == name)
+    }
+}
+
+#[cfg(all(test, dim3))]
+mod tests {
+    use super::*;
+    use crate::math::PI;
+
+    #[test]
+    fn bands_add_up_to_the_surface_area() {
+        let o = Vector::zeros();
+        // A cylinder 2 pi R H, a frustum pi (r0 + r1) L, an annulus pi (ro^2 - ri^2).
+        let walls = [
+            (
+                Wall::cylinder("c", o, 0.05, (0.1, 0.3)),
+                2.0 * PI * 0.05 * 0.2,
+            ),
+            (
+                Wall::cone("k", o, (0.015, 0.0), (0.05, 0.035)),
+                PI * 0.065 * 0.035 * 2f64.sqrt(),
+            ),
+            (
+                Wall::disc("d", o, 0.2, (0.01, 0.05)),
+                PI * (0.05f64.powi(2) - 0.0001),
+            ),
+        ];
+        for (w, area) in walls {
+            let e = w.extent();
+            let sum: Real = (0..7)
+                .map(|i| {
+                    w.band_area(e * i as Real / 7.0, e * (i + 1) as Real / 7.0)
+                        .unwrap()
+                })
+                .sum();
+            assert!(
+                (sum - area).abs() < 1e-12 * area,
+                "{}: {sum} vs {area}",
+                w.name
+            );
+            assert!((w.band_area(0.0, e).unwrap() - area).abs() < 1e-12 * area);
+        }
+        // The band of a disc over its hole holds none of it.
+        let d = Wall::disc("d", o, 0.0, (0.01, 0.05));
+        assert_eq!(d.band_area(0.0, 0.005), Some(0.0));
     }
 }
