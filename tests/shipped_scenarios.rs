@@ -5,7 +5,8 @@
 //!   boundary, with a warning, and the run goes on);
 //! - a discharge through its gate opening, until beans have gone through the outlet;
 //! - a demo without a silo for its whole duration (their claims: `tests/demos.rs`), in 2-D or
-//!   on the 3-D engine for the files that say `dimension = 3`.
+//!   on the 3-D engine for the files that say `dimension = 3` (a 3-D silo discharges, as a 2-D
+//!   one does, until beans have gone through its outlet).
 //!
 //! One test per file (named after it), on one thread each so that the harness's two test
 //! threads keep the two cores busy; a further test checks that no file lacks its test.
@@ -177,30 +178,79 @@ scene_tests! {
     zigzag_a30: "zigzag_a30.toml",
 }
 
-/// The 3-D scenes (`dimension = 3`), on the 3-D engine.
-const TESTED_3D: &[&str] = &["bounce3d.toml"];
-
-#[test]
-fn bounce3d() {
+/// A 3-D scene (`dimension = 3`) on the 3-D engine, on one thread: a silo through its gate
+/// opening until beans have gone through the outlet (as a 2-D discharge), a demo for its whole
+/// duration.
+fn runs_in_3d(file: &str) {
     use siloflow3d::config::Scenario as Scenario3;
-    let file = "bounce3d.toml";
     let scn = Scenario3::from_path(&path(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
-    assert!(siloflow3d::config::check::check(&scn).is_stable());
+    let rep = siloflow3d::config::check::check(&scn);
+    assert!(
+        rep.is_stable(),
+        "{file}: `siloflow run` refuses it as unstable:\n{rep}"
+    );
+    let window = match scn.silo {
+        Some(_) => DISCHARGE_WINDOW_S.min(scn.duration),
+        None => scn.duration,
+    };
     let (tx, rx) = crossbeam_channel::unbounded();
     drop(rx);
     let stop = AtomicBool::new(false);
     let opts = siloflow3d::scene::RunOptions {
-        duration: None,
+        duration: Some(window),
         threads: 1,
         stop: &stop,
         progress: false,
         max_overlap_ratio: 0.5,
     };
     let start = siloflow3d::scene::StartFrom::default();
+    let t0 = std::time::Instant::now();
     let s = siloflow3d::scene::run(&scn, &opts, &start, &tx).expect("the run starts");
-    assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
+    eprintln!(
+        "{file}: 3-D, {window:.3} s simulated after t = 0 (+{:.2} s settling) in {:.1} s wall; {} discharged, {} lost over an open boundary",
+        s.settle_time_s,
+        t0.elapsed().as_secs_f64(),
+        s.discharged,
+        s.lost
+    );
+    assert_eq!(
+        s.status,
+        "completed",
+        "{file}: stopped at t = {} s: {}",
+        s.sim_time_s,
+        s.stop_reason.clone().unwrap_or_default()
+    );
     assert_eq!(s.dimension, 3);
-    assert!(s.sim_time_s >= scn.duration - 2.0 * scn.dt);
+    assert!(
+        s.sim_time_s >= window - 2.0 * scn.dt,
+        "{file}: ran {} s",
+        s.sim_time_s
+    );
+    if scn.silo.is_some() {
+        assert!(
+            s.discharged > 0,
+            "{file}: no bean went through the outlet in {window} s"
+        );
+    }
+}
+
+/// One test per shipped 3-D file, and the list of them.
+macro_rules! scene_tests_3d {
+    ($($name:ident: $file:literal),* $(,)?) => {
+        $(
+            #[test]
+            fn $name() {
+                runs_in_3d($file);
+            }
+        )*
+        /// The 3-D scenes (`dimension = 3`), on the 3-D engine.
+        const TESTED_3D: &[&str] = &[$($file),*];
+    };
+}
+
+scene_tests_3d! {
+    bounce3d: "bounce3d.toml",
+    silo3d_small: "silo3d_small.toml",
 }
 
 #[test]
