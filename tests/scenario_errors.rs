@@ -177,9 +177,19 @@ fn shipped_scenarios_parse_and_are_stable() {
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
-            let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            let rep = siloflow::config::check::check(&s);
-            assert!(rep.is_stable(), "{}:\n{rep}", p.display());
+            // A file that says `dimension = 3` is read by the 3-D engine.
+            let text = std::fs::read_to_string(&p).unwrap();
+            let stable = if text.lines().any(|l| l.trim().starts_with("dimension = 3")) {
+                let s = siloflow3d::config::Scenario::from_path(&p)
+                    .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                let rep = siloflow3d::config::check::check(&s);
+                (rep.is_stable(), rep.to_string())
+            } else {
+                let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                let rep = siloflow::config::check::check(&s);
+                (rep.is_stable(), rep.to_string())
+            };
+            assert!(stable.0, "{}:\n{}", p.display(), stable.1);
             seen += 1;
         }
     }
