@@ -177,16 +177,19 @@ fn shipped_scenarios_parse_and_are_stable() {
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
+            // A file that says `dimension = 3` is read by the 3-D engine.
             let src = std::fs::read_to_string(&p).unwrap();
-            let stable = if siloflow::config::dimension_of(&src) == 3 {
-                let s = siloflow3d::config::Scenario::from_path(&p);
-                let s = s.unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-                siloflow3d::config::check::check(&s).is_stable()
+            let (stable, report) = if siloflow::config::dimension_of(&src) == 3 {
+                let s = siloflow3d::config::Scenario::from_path(&p)
+                    .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                let rep = siloflow3d::config::check::check(&s);
+                (rep.is_stable(), rep.to_string())
             } else {
                 let s = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-                siloflow::config::check::check(&s).is_stable()
+                let rep = siloflow::config::check::check(&s);
+                (rep.is_stable(), rep.to_string())
             };
-            assert!(stable, "{}: `check` finds it unstable", p.display());
+            assert!(stable, "{}:\n{report}", p.display());
             seen += 1;
         }
     }
