@@ -1,7 +1,9 @@
 //! What leaves the simulation: the snapshots sent over the channel ([`snapshot`]), the run's
-//! summary ([`summary`]) and the recorder thread that writes them to Rerun ([`recorder`],
-//! feature `rerun`, the only code that knows Rerun).
+//! summary ([`summary`]), the beans' colours ([`colours`], shared by the recorder and the PNG
+//! figures) and the recorder thread that writes them to Rerun ([`recorder`], feature `rerun`,
+//! the only code that knows Rerun).
 
+pub mod colours;
 #[cfg(feature = "rerun")]
 pub mod recorder;
 pub mod snapshot;

@@ -13,6 +13,7 @@
 //! archetypes in its own coordinates (z up) and shown in a 3-D view. The stream is flushed and dropped when the channel closes, on every exit
 //! path (normal end, guard stop, Ctrl-C), which writes the `.rrd` footer.
 
+use crate::io::colours::bean_colour;
 use crate::io::snapshot::{Frame, Message, SceneInfo};
 use crossbeam_channel::Receiver;
 use rerun::blueprint::{
@@ -36,24 +37,6 @@ pub enum Target {
 pub struct RecorderReport {
     /// Frames logged.
     pub frames: u64,
-}
-
-/// Colour of a size class (RGBA): small beans amber, large beans green-blue, others grey.
-pub fn class_colour(class: u16) -> [u8; 4] {
-    match class {
-        0 => [232, 170, 60, 255],
-        1 => [70, 150, 190, 255],
-        2 => [200, 90, 110, 255],
-        _ => [160, 160, 160, 255],
-    }
-}
-
-/// Colour of a stratum (the paper's two alternating shades).
-pub fn stratum_colour(stratum: u8) -> [u8; 4] {
-    match stratum {
-        1 => [120, 70, 30, 255],
-        _ => [235, 215, 160, 255],
-    }
 }
 
 /// The default layout: the silo, given half the window so the beans can be seen, beside the
@@ -239,13 +222,7 @@ impl Logger {
             .class
             .iter()
             .zip(&f.stratum)
-            .map(|(&c, &s)| {
-                if s == 0 {
-                    class_colour(c)
-                } else {
-                    stratum_colour(s)
-                }
-            })
+            .map(|(&c, &s)| bean_colour(c, s))
             .collect();
         self.points("silo/particles", &f.pos, f.radius.iter().copied(), colours)?;
         self.rec.log(
