@@ -1,5 +1,6 @@
 //! Command line (clap): `siloflow` (default scene), `siloflow run`, `siloflow check`,
-//! `siloflow bench`, and (2-D crate) `siloflow sweep` and `siloflow collect`.
+//! `siloflow bench`, and (2-D crate) `siloflow sweep`, `siloflow collect`, `siloflow render`
+//! and `siloflow figure`.
 
 use crate::config::check::check;
 use crate::config::{Scenario, ScenarioError};
@@ -46,6 +47,12 @@ enum Command {
     #[cfg(not(dim3))]
     #[command(hide = true)]
     SweepTask(crate::app::sweep::TaskArgs),
+    /// Draw a saved state (--save-state) as a PNG: beans, walls, axes in metres.
+    #[cfg(not(dim3))]
+    Render(crate::app::figure::RenderArgs),
+    /// Make one of the paper's figures as a PNG, simulating what is not kept yet.
+    #[cfg(not(dim3))]
+    Figure(crate::app::figure::FigureArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -201,6 +208,10 @@ pub fn main() -> i32 {
         Some(Command::Collect(args)) => crate::app::sweep::collect(args),
         #[cfg(not(dim3))]
         Some(Command::SweepTask(args)) => crate::app::sweep::sweep_task(args),
+        #[cfg(not(dim3))]
+        Some(Command::Render(args)) => crate::app::figure::render(args),
+        #[cfg(not(dim3))]
+        Some(Command::Figure(args)) => crate::app::figure::figure(args),
         Some(Command::Run(args)) => {
             let scn = match Scenario::from_path(&args.scenario) {
                 Ok(s) => s,

@@ -1,13 +1,15 @@
 //! The application layer: the command line ([`cli`]), the benchmarks ([`bench`]), the
-//! validation studies ([`validate`]) and parameter sweeps ([`sweep`]). Nothing below depends
-//! on it.
+//! validation studies ([`validate`]), parameter sweeps ([`sweep`]) and PNG figures
+//! ([`figure`]). Nothing below depends on it.
 //!
-//! The benchmarks, studies and sweeps are the 2-D crate's only: a sweep runs its points as
-//! child processes of the `siloflow` binary, which picks each point's engine itself.
+//! The benchmarks, studies, sweeps and figures are the 2-D crate's only: a sweep runs its
+//! points as child processes of the `siloflow` binary, which picks each point's engine itself.
 
 #[cfg(not(dim3))]
 pub mod bench;
 pub mod cli;
+#[cfg(not(dim3))]
+pub mod figure;
 #[cfg(not(dim3))]
 pub mod sweep;
 #[cfg(not(dim3))]
