@@ -10,7 +10,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::ops::Range;
 
-/// The embedded font (DejaVu Sans cut to Latin-1; see LICENSE-DejaVuSans.txt beside it).
+/// The embedded font (DejaVu Sans cut to Latin-1 and Greek, 35 KB; see LICENSE-DejaVuSans.txt
+/// beside it).
 const FONT: &[u8] = include_bytes!("DejaVuSans-subset.ttf");
 
 /// Background of every figure.
@@ -117,7 +118,9 @@ pub fn panels(
         let cells = panel_cells(&root, grid, items.len());
         cells
             .iter()
-            .map(|c| chart(c, 0.0..1.0, 0.0..1.0).map(|ch| ch.plotting_area().get_pixel_range()))
+            .map(|(_, c)| {
+                chart(c, 0.0..1.0, 0.0..1.0).map(|ch| ch.plotting_area().get_pixel_range())
+            })
             .collect::<Result<_, _>>()?
     };
     let scale = rects
@@ -152,9 +155,8 @@ pub fn panels(
         head.draw_text(title, &text_style(22), (MARGIN_PX as i32 + 4, 12))
             .map_err(|e| e.to_string())?;
         let cells = panel_cells(&root, grid, items.len());
-        for (((caption, pic), map), cell) in items.iter().zip(&maps).zip(&cells) {
-            let (top, _) = cell.split_vertically(PANEL_TITLE_PX);
-            top.draw_text(caption, &text_style(16), (Y_LABELS_PX as i32, 6))
+        for (((caption, pic), map), (top, cell)) in items.iter().zip(&maps).zip(&cells) {
+            top.draw_text(caption, &text_style(16), (Y_LABELS_PX as i32, 8))
                 .map_err(|e| e.to_string())?;
             let mut ch = chart(cell, map.m.0.clone(), map.m.1.clone())?;
             ch.configure_mesh()
@@ -184,19 +186,25 @@ pub fn text_style(px: u32) -> TextStyle<'static> {
     ("sans-serif", px).into_font().color(&BLACK)
 }
 
-/// The panel cells under the figure title, each without its panel title.
+/// The panel cells under the figure title: each one's title strip and chart area.
 fn panel_cells<'a>(
     root: &DrawingArea<BitMapBackend<'a>, Shift>,
     grid: (usize, usize),
     n: usize,
-) -> Vec<DrawingArea<BitMapBackend<'a>, Shift>> {
+) -> Vec<Cell<'a>> {
     let (_, body) = root.split_vertically(FIGURE_TITLE_PX);
     body.split_evenly(grid)
         .into_iter()
         .take(n)
-        .map(|c| c.split_vertically(PANEL_TITLE_PX).1)
+        .map(|c| c.split_vertically(PANEL_TITLE_PX))
         .collect()
 }
+
+/// A panel's title strip and chart area.
+type Cell<'a> = (
+    DrawingArea<BitMapBackend<'a>, Shift>,
+    DrawingArea<BitMapBackend<'a>, Shift>,
+);
 
 type Chart<'a, 'b> = ChartContext<
     'a,

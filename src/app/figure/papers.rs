@@ -190,7 +190,7 @@ pub fn panel_figure(n: u32, quick: bool) -> Option<PanelFigure> {
                 3,
             ));
             (
-                "filling, 45° hopper, 0.08 m outlet; colours: 5 s of insertion time",
+                "filling, 45° hopper, 0.08 m outlet, strata by insertion time",
                 p,
                 (2, 3),
                 (1050, 1900),
@@ -235,10 +235,10 @@ pub fn panel_figure(n: u32, quick: bool) -> Option<PanelFigure> {
         ),
         _ => return None,
     };
-    let mode = if quick {
-        format!(" [quick: 2,500 beans, the paper's times / {QUICK_TIME_DIVISOR:.0}]")
-    } else {
-        String::new()
+    let mode = match (quick, n) {
+        (false, _) => String::new(),
+        (true, 6) => " [quick: 2,500 beans]".to_string(),
+        (true, _) => format!(" [quick: 2,500 beans, paper's t / {QUICK_TIME_DIVISOR:.0}]"),
     };
     Some(PanelFigure {
         n,
