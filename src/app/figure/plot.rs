@@ -22,6 +22,8 @@ pub struct Series {
     pub label: String,
     /// Points (x, y) in the chart's units.
     pub points: Vec<(f64, f64)>,
+    /// Its colour's index in the palette (the same quantity keeps its colour across charts).
+    pub colour: usize,
 }
 
 /// One chart.
@@ -79,8 +81,8 @@ pub fn charts(size: (u32, u32), title: &str, charts: &[Chart]) -> Result<Canvas,
                 .bold_line_style(RGBColor(215, 215, 215))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            for (i, s) in chart.series.iter().enumerate() {
-                let c = COLOURS[i % COLOURS.len()];
+            for s in &chart.series {
+                let c = COLOURS[s.colour % COLOURS.len()];
                 ch.draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
                     .map_err(|e| e.to_string())?
                     .label(s.label.as_str())

@@ -59,11 +59,14 @@ pub fn series_figure(n: u32, quick: bool, threads: usize) -> Result<PlotFigure, 
     let series = [0, 3, 6, 9]
         .iter()
         .filter(|&&k| k < segments)
-        .map(|&k| Series {
+        .enumerate()
+        .map(|(i, &k)| Series {
             label: format!("segment {}", k + 1),
+            colour: i,
             points: pts
                 .iter()
-                .filter(|p| p.wall == "left_hopper")
+                // The discharge: from the gate's opening at t = 0 (not the settling).
+                .filter(|p| p.wall == "left_hopper" && p.t >= 0.0)
                 .filter_map(|p| p.normal_pa.get(k).map(|&v| (p.t, v as f64 / 1000.0)))
                 .collect(),
         })
@@ -145,6 +148,7 @@ pub fn profile_figure(quick: bool, threads: usize) -> Result<PlotFigure, String>
             .iter()
             .map(|&i| Series {
                 label: label(profiles[i].0),
+                colour: i,
                 points: profiles[i].1.clone(),
             })
             .collect(),

@@ -91,17 +91,42 @@ impl Run {
     }
 
     /// Particle-steps to run from the state at `from` (None: the start) to `to` (s), with the
-    /// settling before t = 0 where the settled fill is not cached yet.
+    /// settling before t = 0 where the settled fill is not cached yet. A filling counts the
+    /// beans in at each instant (its rate, capped at the total); a discharge counts all of
+    /// them (an upper bound).
     fn cost(&self, from: Option<f64>, to: f64) -> f64 {
-        let mut t = to - from.unwrap_or(0.0);
-        if let (None, Some(f)) = (from, &self.scn.fill) {
-            if let FillMethod::Lattice { settle_s, .. } = f.method {
-                if !fill_cache_path(Path::new(FILL_CACHE), &self.scn).exists() {
-                    t += settle_s;
-                }
+        let (n, a) = (self.beans(), from.unwrap_or(0.0));
+        let Some(f) = &self.scn.fill else {
+            return n * (to - a).max(0.0) / self.scn.dt;
+        };
+        let bean_s = match f.method {
+            FillMethod::Lattice { settle_s, .. } => {
+                let settle =
+                    from.is_none() && !fill_cache_path(Path::new(FILL_CACHE), &self.scn).exists();
+                n * ((to - a).max(0.0) + if settle { settle_s } else { 0.0 })
             }
-        }
-        self.beans() * t.max(0.0) / self.scn.dt
+            FillMethod::Inflow { rate_ml_s, .. } => {
+                // Beans per second of the mix's mean volume; in at t: min(n, q t), integrated.
+                let m = self.scn.mass_model;
+                let v: f64 = f
+                    .classes
+                    .iter()
+                    .map(|c| c.count as f64 * m.volume(0.5 * c.diameter))
+                    .sum();
+                let q = rate_ml_s * 1e-6 * n / v;
+                let bean_seconds_by = |t: f64| {
+                    let full = n / q;
+                    if t <= full {
+                        q * t * t / 2.0
+                    } else {
+                        n * full / 2.0 + n * (t - full)
+                    }
+                };
+                bean_seconds_by(to) - bean_seconds_by(a)
+            }
+            FillMethod::State { .. } => n * (to - a).max(0.0),
+        };
+        bean_s / self.scn.dt
     }
 
     /// The segments still to run to have a state at each of `times`: (from, to), each from
@@ -174,17 +199,28 @@ impl Run {
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
     }
 
-    /// The pressure series from the start to `to` (s): the kept segments' series joined.
+    /// The pressure series from the start to `to` (s): the kept segments' series joined. A
+    /// frame that ends a segment early or starts one (a mean over a few steps, or none) is
+    /// left out: each point kept is a mean over at least half an output frame.
     pub fn pressure(&self, to: f64) -> Result<Vec<PressurePoint>, String> {
-        let mut out: Vec<PressurePoint> = Vec::new();
+        let mut raw: Vec<PressurePoint> = Vec::new();
         for t in self.kept_times().into_iter().filter(|&t| t <= to + 1e-9) {
             let p = self.pressure_path(t);
             let text = std::fs::read_to_string(&p)
                 .map_err(|e| format!("cannot read {}: {e}", p.display()))?;
             let seg: Vec<PressurePoint> =
                 serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
-            let after = out.last().map_or(f64::NEG_INFINITY, |q| q.t);
-            out.extend(seg.into_iter().filter(|q| q.t > after));
+            let after = raw.last().map_or(f64::NEG_INFINITY, |q| q.t);
+            raw.extend(seg.into_iter().filter(|q| q.t > after));
+        }
+        let half_frame = 0.5 / self.scn.frame_rate;
+        let mut last: std::collections::HashMap<String, f64> = Default::default();
+        let mut out = Vec::new();
+        for q in raw {
+            let prev = last.insert(q.wall.clone(), q.t);
+            if prev.is_none_or(|p| q.t - p >= half_frame) {
+                out.push(q);
+            }
         }
         Ok(out)
     }
