@@ -419,3 +419,71 @@ pub fn l_tangent_zero<L: Lane>() -> LTangent<L> {
 pub fn l_ang_add<L: Lane>(a: LAng<L>, b: LAng<L>) -> LAng<L> {
     a + b
 }
+
+/// The part of angular quantities `w` that rolls about the contact normals `n` (the twisting
+/// part, along `n`, removed): in 2-D a spin about z is always perpendicular to the in-plane
+/// normal, so all of it.
+#[inline(always)]
+pub fn l_ang_rolling<L: Lane>(w: LAng<L>, _n: &LVector<L>) -> LAng<L> {
+    w
+}
+
+/// Stored rolling torques turned to the current contact normals `n`, their lengths kept: the
+/// identity in 2-D (a torque about z stays perpendicular to the plane's normals).
+#[inline(always)]
+pub fn l_ang_rotate<L: Lane>(m: LAng<L>, _n: &LVector<L>) -> LAng<L> {
+    m
+}
+
+/// Angular quantities capped at lengths `cap` (>= 0): a clamp to `[-cap, cap]` (x86 min / max,
+/// as [`l_tangent_cap`]).
+#[inline(always)]
+pub fn l_ang_cap<L: Lane>(m: LAng<L>, cap: L) -> LAng<L> {
+    cap.min((-cap).max(m))
+}
+
+/// `a - b` for angular quantities.
+#[inline(always)]
+pub fn l_ang_sub<L: Lane>(a: LAng<L>, b: LAng<L>) -> LAng<L> {
+    a - b
+}
+
+/// The zero angular quantity.
+#[inline(always)]
+pub fn l_ang_zero<L: Lane>() -> LAng<L> {
+    L::zero()
+}
+
+/// An angular quantity as one lane.
+#[inline(always)]
+pub fn l_ang_of_scalar(a: AngVector) -> LAng<Real> {
+    a
+}
+
+/// The angular quantities of pairs `k .. k + WIDTH` of the array `base` (a pair's rolling
+/// torque).
+///
+/// # Safety
+/// The pairs must index the array.
+#[inline(always)]
+pub unsafe fn l_load_angs<L: Lane>(base: *const AngVector, k: usize) -> LAng<L> {
+    L::load(base.add(k))
+}
+
+/// Stores the angular quantities of pairs `k .. k + WIDTH`.
+///
+/// # Safety
+/// As [`l_load_angs`].
+#[inline(always)]
+pub unsafe fn l_store_angs<L: Lane>(a: LAng<L>, base: *mut AngVector, k: usize) {
+    a.store(base.add(k))
+}
+
+/// Stores the angular quantities of the pairs `idx`, in lane order.
+///
+/// # Safety
+/// As [`l_load_angs`].
+#[inline(always)]
+pub unsafe fn l_scatter_angs<L: Lane>(a: LAng<L>, base: *mut AngVector, idx: &L::Idx) {
+    a.scatter(base, idx)
+}

@@ -470,3 +470,71 @@ pub fn l_tangent_zero<L: Lane>() -> LTangent<L> {
 pub fn l_ang_add<L: Lane>(a: LAng<L>, b: LAng<L>) -> LAng<L> {
     a.plus(&b)
 }
+
+/// The part of angular quantities `w` that rolls about the unit contact normals `n`: the
+/// twisting part along `n` removed, `w - n (w . n)`.
+#[inline(always)]
+pub fn l_ang_rolling<L: Lane>(w: LAng<L>, n: &LVector<L>) -> LAng<L> {
+    w.minus(&n.scale(w.dot(n)))
+}
+
+/// Stored rolling torques turned into the current tangent planes of the normals `n`, their
+/// lengths kept (as the tangential spring, [`l_tangent_rotate`]; LAMMPS `rolling sds` turns
+/// its rolling history the same way), so that no twisting torque builds up as the contact
+/// turns.
+#[inline(always)]
+pub fn l_ang_rotate<L: Lane>(m: LAng<L>, n: &LVector<L>) -> LAng<L> {
+    l_tangent_rotate(m, n)
+}
+
+/// Angular quantities capped at lengths `cap` (>= 0), scaled down where longer.
+#[inline(always)]
+pub fn l_ang_cap<L: Lane>(m: LAng<L>, cap: L) -> LAng<L> {
+    l_tangent_cap(m, cap).0
+}
+
+/// `a - b` for angular quantities.
+#[inline(always)]
+pub fn l_ang_sub<L: Lane>(a: LAng<L>, b: LAng<L>) -> LAng<L> {
+    a.minus(&b)
+}
+
+/// The zero angular quantity.
+#[inline(always)]
+pub fn l_ang_zero<L: Lane>() -> LAng<L> {
+    LVector::zero()
+}
+
+/// An angular quantity as one lane.
+#[inline(always)]
+pub fn l_ang_of_scalar(a: AngVector) -> LAng<Real> {
+    LVector::of(&a)
+}
+
+/// The angular quantities of pairs `k .. k + WIDTH` of the array `base` (a pair's rolling
+/// torque).
+///
+/// # Safety
+/// The pairs must index the array.
+#[inline(always)]
+pub unsafe fn l_load_angs<L: Lane>(base: *const AngVector, k: usize) -> LAng<L> {
+    LVector::gather(base, &L::idx(|l| k + l))
+}
+
+/// Stores the angular quantities of pairs `k .. k + WIDTH`.
+///
+/// # Safety
+/// As [`l_load_angs`].
+#[inline(always)]
+pub unsafe fn l_store_angs<L: Lane>(a: LAng<L>, base: *mut AngVector, k: usize) {
+    a.scatter(base, &L::idx(|l| k + l))
+}
+
+/// Stores the angular quantities of the pairs `idx`, in lane order.
+///
+/// # Safety
+/// As [`l_load_angs`].
+#[inline(always)]
+pub unsafe fn l_scatter_angs<L: Lane>(a: LAng<L>, base: *mut AngVector, idx: &L::Idx) {
+    a.scatter(base, idx)
+}
