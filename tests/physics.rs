@@ -197,6 +197,7 @@ fn incline(theta: Real, mu: Real) -> (Real, Real) {
             kn: 5.6645e4,
             ks: 4.5314e4,
             mu,
+            mu_r: 0.0,
             damping: Damping::Restitution(0.3),
         },
         (0.0, -G),

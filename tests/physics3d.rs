@@ -22,6 +22,7 @@ fn law(damping: Damping, mu: Real) -> ContactLaw {
         kn: 2.8322e4,
         ks: 2.5740e4,
         mu,
+        mu_r: 0.0,
         damping,
     }
 }
@@ -198,6 +199,7 @@ fn incline(theta: Real, mu: Real) -> (Real, Real) {
         kn: 5.6645e4,
         ks: 4.5314e4,
         mu,
+        mu_r: 0.0,
         damping: Damping::Restitution(0.3),
     };
     let sink = mass(r) * G * c / pw.kn;

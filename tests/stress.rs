@@ -149,6 +149,7 @@ fn long_undamped_run_keeps_its_energy() {
         kn: 2.8322e4,
         ks: 0.0,
         mu: 0.0,
+        mu_r: 0.0,
         damping: Damping::Eta(0.0),
     };
     let b = |a: (Real, Real), c: (Real, Real)| {

@@ -46,12 +46,14 @@ fn table1(damping: Damping, mu: Real) -> (ContactLaw, ContactLaw) {
             kn: 2.8322e4,
             ks: 2.5740e4,
             mu,
+            mu_r: 0.0,
             damping,
         },
         ContactLaw {
             kn: 5.6645e4,
             ks: 4.5314e4,
             mu,
+            mu_r: 0.0,
             damping,
         },
     )

@@ -138,6 +138,7 @@ impl Ctx<'_> {
             kn,
             ks,
             mu,
+            mu_r: 0.0,
             damping,
         })
     }

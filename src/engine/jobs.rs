@@ -4,9 +4,9 @@
 
 use super::drift::DriftView;
 use super::{PendingKick, World};
-use crate::math::{tangent_zero, Real};
+use crate::math::{ang_zero, tangent_zero, Real};
 use crate::pairs::kernel::PAIR_PARTS;
-use crate::pairs::view::PairView;
+use crate::pairs::view::{Kept, PairView};
 use crate::parallel::SharedMut;
 use crate::walls::forces::WallLog;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
@@ -84,6 +84,14 @@ impl Clone for Meeting {
 }
 
 impl World {
+    /// Where the parts made ahead keep their springs.
+    fn kept(&mut self) -> Kept {
+        Kept {
+            spring: SharedMut::new(&mut self.ahead_springs),
+            roll: SharedMut::new(&mut self.ahead_rolls),
+        }
+    }
+
     /// Whether the kick-drift and the pair loop can run in one job on the team (at least two
     /// threads, and the sums and wall contacts the kick-drift reads are those the last
     /// evaluation left: preparing the pair loop first changes none of them, no particle was
@@ -105,6 +113,10 @@ impl World {
         let m = self.nl.len();
         if self.ahead_springs.len() != m {
             self.ahead_springs.resize(m, tangent_zero());
+        }
+        let m_roll = self.nl.roll.len();
+        if self.ahead_rolls.len() != m_roll {
+            self.ahead_rolls.resize(m_roll, ang_zero());
         }
         true
     }
@@ -141,7 +153,7 @@ impl World {
         pv.zeroed |= consumes && !self.always_zero();
         let wv = self.wall_view();
         let always_ahead = self.always_ahead();
-        let kept = SharedMut::new(&mut self.ahead_springs);
+        let kept = self.kept();
         let flags = SharedMut::new(&mut self.span_flags);
         let low = SharedMut::new(&mut self.span_low);
         let clocks = SharedMut::new(&mut self.balance.clocks);
@@ -178,7 +190,7 @@ impl World {
             if rebuild {
                 for q in parts.start..ahead {
                     // SAFETY: part q is this thread's.
-                    unsafe { pv.undo(q, kept.get(pv.pairs(q))) }
+                    unsafe { pv.undo(q, kept) }
                 }
             } else {
                 for q in ahead..parts.end {
@@ -309,7 +321,7 @@ impl World {
         }
         let logs = SharedMut::new(&mut self.wall_logs);
         let always_ahead = self.always_ahead();
-        let kept = SharedMut::new(&mut self.ahead_springs);
+        let kept = self.kept();
         let clocks = SharedMut::new(&mut self.balance.clocks);
         let abort = AtomicBool::new(false);
         let (b, starts, meet) = (&self.balance, &self.part_slots, &self.meeting.0);
@@ -370,7 +382,7 @@ impl World {
                 if rebuild {
                     for q in parts.start..ahead {
                         // SAFETY: part q is this thread's.
-                        unsafe { pv.undo(q, kept.get(pv.pairs(q))) }
+                        unsafe { pv.undo(q, kept) }
                     }
                     busy += start.elapsed().saturating_sub(waited);
                     break;

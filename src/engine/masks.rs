@@ -3,7 +3,7 @@
 
 use super::World;
 use crate::engine::particles::{WallSpring, MAX_WALL_CONTACTS};
-use crate::math::{Real, Vector};
+use crate::math::{ang_zero, Real, Vector};
 use crate::parallel::SharedMut;
 use crate::walls::forces::WallForce;
 
@@ -79,6 +79,8 @@ impl World {
         let out = SharedMut::new(&mut self.wall_mask);
         let refs = SharedMut::new(&mut self.wall_refs);
         let springs = SharedMut::new(&mut self.particles.wall_springs);
+        let rolls = SharedMut::new(&mut self.particles.wall_rolls);
+        let rolling = rolls.len() == self.particles.len() && !rolls.is_empty();
         let forces = SharedMut::new(&mut self.wall_forces);
         let p = &self.particles;
         self.team.for_each_chunk(p.len(), |_, r| {
@@ -127,6 +129,9 @@ impl World {
                     let s = unsafe { &mut springs.range(i..i + 1)[0] };
                     if check && s[0].wall != u32::MAX {
                         *s = [WallSpring::NONE; MAX_WALL_CONTACTS];
+                        if rolling {
+                            unsafe { rolls.range(i..i + 1)[0] = [ang_zero(); MAX_WALL_CONTACTS] };
+                        }
                     }
                     if record {
                         let f = unsafe { &mut forces.range(i..i + 1)[0] };

@@ -178,6 +178,8 @@ pub struct World {
     /// The springs (m) of the pair parts a thread made ahead of the rebuild decision
     /// ([`World::kick_drift_and_pairs`]), per pair, to restore them when a rebuild is due.
     ahead_springs: Vec<Tangent>,
+    /// Their rolling springs (N m), with rolling resistance (else empty).
+    ahead_rolls: Vec<AngVector>,
     /// The threads' progress in a job of several steps ([`World::run_deferring`]).
     meeting: Meeting,
     /// The first wall crossing the wall contacts found ([`World::crossing`]).
@@ -254,6 +256,7 @@ impl World {
             #[cfg(test)]
             always_zero_bands: false,
             ahead_springs: Vec::new(),
+            ahead_rolls: Vec::new(),
             meeting: Meeting::default(),
             crossing: CrossingFlag::default(),
             #[cfg(test)]

@@ -120,6 +120,11 @@ pub struct Particles {
     pub pos_at_build: Vec<Vector>,
     /// Tangential springs of the particle's wall contacts, keyed by wall index.
     pub wall_springs: Vec<[WallSpring; MAX_WALL_CONTACTS]>,
+    /// Rolling springs of the particle's wall contacts (N m), entry k that of the contact of
+    /// `wall_springs[k]`, while the particle-wall law has rolling resistance
+    /// ([`Particles::set_wall_rolling`]); else empty (and left out of saved states).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wall_rolls: Vec<[AngVector; MAX_WALL_CONTACTS]>,
     /// Set when the particle has left the domain and is removed at the next compaction.
     pub remove: Vec<bool>,
     /// Next id handed to an inserted particle.
@@ -164,7 +169,20 @@ impl Particles {
         self.remove.push(false);
         self.wall_springs
             .push([WallSpring::NONE; MAX_WALL_CONTACTS]);
+        if !self.wall_rolls.is_empty() {
+            self.wall_rolls.push([ang_zero(); MAX_WALL_CONTACTS]);
+        }
         id
+    }
+
+    /// Keeps the wall contacts' rolling springs (the particle-wall law has rolling
+    /// resistance), or none: turned on, every wall contact starts from zero torque.
+    pub fn set_wall_rolling(&mut self, on: bool) {
+        let n = if on { self.len() } else { 0 };
+        if self.wall_rolls.len() != n {
+            self.wall_rolls.clear();
+            self.wall_rolls.resize(n, [ang_zero(); MAX_WALL_CONTACTS]);
+        }
     }
 
     /// Removes every particle flagged in `remove`, keeping the order of the others.
@@ -197,6 +215,9 @@ impl Particles {
                 self.pos_at_build[w] = self.pos_at_build[r];
                 self.remove[w] = false;
                 self.wall_springs[w] = self.wall_springs[r];
+                if !self.wall_rolls.is_empty() {
+                    self.wall_rolls[w] = self.wall_rolls[r];
+                }
             }
             w += 1;
         }
@@ -221,6 +242,9 @@ impl Particles {
         self.pos_at_build.truncate(w);
         self.remove.truncate(w);
         self.wall_springs.truncate(w);
+        if !self.wall_rolls.is_empty() {
+            self.wall_rolls.truncate(w);
+        }
         removed
     }
 
@@ -253,9 +277,10 @@ impl Particles {
         }
         // Every per-particle field, once. The pattern below names all of them, so a field
         // added to `Particles` does not compile here until it is listed.
+        // (`wall_rolls`, which may be empty, moves after them.)
         macro_rules! check_all {
             ($($f:ident),*) => {
-                let Particles { $($f: _,)* next_id: _ } = self;
+                let Particles { $($f: _,)* wall_rolls: _, next_id: _ } = self;
             };
         }
         macro_rules! fields {
@@ -309,6 +334,18 @@ impl Particles {
             ($($f:ident),*) => { $(std::mem::swap(&mut self.$f, &mut spare.$f);)* };
         }
         fields!(swap_all);
+        if !self.wall_rolls.is_empty() {
+            fit(&mut spare.wall_rolls, &self.wall_rolls);
+            let (this, dst) = (&*self, SharedMut::new(&mut spare.wall_rolls));
+            team.for_each_chunk(n, |_, r| {
+                // SAFETY: chunk ranges are disjoint; the buffer has n entries.
+                let dst = unsafe { dst.range(r.clone()) };
+                for (d, &i) in dst.iter_mut().zip(&order[r]) {
+                    *d = this.wall_rolls[i as usize];
+                }
+            });
+            std::mem::swap(&mut self.wall_rolls, &mut spare.wall_rolls);
+        }
     }
 
     /// Translational plus rotational kinetic energy (J).

@@ -77,8 +77,11 @@ impl World {
         }
         let (l, n) = (&s.nl, s.particles.len());
         let m = l.first.len();
+        let wall_rolls = s.particles.wall_rolls.len();
         if l.second.len() != m
             || l.spring.len() != m
+            || !(l.roll.is_empty() || l.roll.len() == m)
+            || !(wall_rolls == 0 || wall_rolls == n)
             || l.first.iter().chain(&l.second).any(|&i| i as usize >= n)
         {
             return Err(

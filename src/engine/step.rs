@@ -188,6 +188,8 @@ impl World {
     /// dashpot coefficients, the check that every listed slot is a live particle (the pair
     /// kernels' precondition), and the band of slots each part of the list touches.
     pub(crate) fn prepare_pairs(&mut self) {
+        // The pairs' rolling springs, kept while the law has rolling resistance.
+        self.nl.set_rolling(self.pp.has_rolling());
         let key = (self.pp, self.dt, self.integrator, self.nl.builds);
         if self.pairs_prepared_for == Some(key) && self.pair_eta.len() == self.nl.len() {
             return;
@@ -299,6 +301,7 @@ impl World {
             radius: SharedMut::new(&mut p.radius),
             mass: SharedMut::new(&mut p.mass),
             ws: SharedMut::new(&mut p.wall_springs),
+            wr: SharedMut::new(&mut p.wall_rolls),
             wf: SharedMut::new(&mut self.wall_forces),
             wall_f: SharedMut::new(&mut self.wall_f),
             wall_t: SharedMut::new(&mut self.wall_t),
@@ -342,6 +345,7 @@ impl World {
             eta: SharedMut::new(&mut self.pair_eta),
             reach2: SharedMut::new(&mut self.pair_reach2),
             spring: SharedMut::new(&mut self.nl.spring),
+            roll: SharedMut::new(&mut self.nl.roll),
             force: SharedMut::new(&mut self.nl.force),
             acc: SharedMut::new(&mut self.acc),
             part_slots: SharedMut::new(&mut self.part_slots),
@@ -382,6 +386,8 @@ impl World {
     /// Before the particle loop: the buffers it needs, sized for the particles.
     pub(crate) fn prepare_particle_loop(&mut self) {
         let n = self.particles.len();
+        // The wall contacts' rolling springs, kept while the law has rolling resistance.
+        self.particles.set_wall_rolling(self.pw.has_rolling());
         if self.wall_mask.len() != n {
             self.update_wall_mask();
         }

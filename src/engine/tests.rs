@@ -14,6 +14,7 @@ fn pile_world() -> World {
         kn: 2.8322e4,
         ks: 2.574e4,
         mu: 0.33,
+        mu_r: 0.0,
         damping: Damping::Gamma(8250.0),
     };
     let mut w = World::new(

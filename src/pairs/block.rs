@@ -3,11 +3,11 @@
 //! once over [`Lane`]s, for the kernel's scalar path (width 1) and its SIMD paths.
 
 use super::kernel::{PairInput, PairSum};
-use crate::contact::{force, Kinematics, LawLanes};
+use crate::contact::{force, Kinematics, LawLanes, Rolling};
 use crate::math::lanes::Lane;
 use crate::math::{
-    l_ang_add, l_ang_cross, l_ang_keep, l_ang_scale, l_gather_ang, l_sum_columns, l_tangent_keep,
-    l_tangent_torque, AngVector, LAng, LTangent, LVector, Real, Vector, SUM_GROUPS,
+    l_ang_add, l_ang_cross, l_ang_keep, l_ang_scale, l_ang_sub, l_gather_ang, l_sum_columns,
+    l_tangent_keep, l_tangent_torque, AngVector, LAng, LTangent, LVector, Real, Vector, SUM_GROUPS,
 };
 
 /// What every block reads: the contact law in lanes, and the particle arrays.
@@ -122,24 +122,48 @@ pub(crate) unsafe fn shape<L: Lane>(
     }
 }
 
-/// A block's contact forces from its [`Shape`], dashpot coefficients `e` (N s/m) and springs
-/// (m): per lane the force on the first particle (N), the torque per unit radius (N) and the
-/// new spring (m), all zero where the pair does not touch (a pair that does not touch forgets
-/// its spring, eq. 5).
+/// What the rolling sub-model needs of a block ([`Rolling`]): its particles' relative spin
+/// `omega_i - omega_j` (rad/s), rolling radii `r_i r_j / (r_i + r_j)` (m) and rolling springs
+/// `torque` (N m).
+///
+/// # Safety
+/// As [`geometry`].
+#[inline(always)]
+pub(crate) unsafe fn rolling<L: Lane>(
+    c: &Ctx<L>,
+    (i, j): (&L::Idx, &L::Idx),
+    g: &Shape<L>,
+    torque: LAng<L>,
+) -> Rolling<L> {
+    let (wi, wj): (LAng<L>, LAng<L>) = (l_gather_ang(c.omega, i), l_gather_ang(c.omega, j));
+    Rolling {
+        w_rel: l_ang_sub(wi, wj),
+        radius: g.ri * g.rj / (g.ri + g.rj),
+        torque,
+    }
+}
+
+/// A block's contact forces from its [`Shape`], dashpot coefficients `e` (N s/m), springs (m)
+/// and, with rolling resistance, its [`rolling`] inputs: per lane the force on the first
+/// particle (N), the torque per unit radius (N), the new spring (m) and the rolling torque on
+/// the first particle (N m; zero without `roll`), all zero where the pair does not touch (a
+/// pair that does not touch forgets its springs, eq. 5).
 #[inline(always)]
 pub(crate) fn forces<L: Lane>(
     c: &Ctx<L>,
     g: &Shape<L>,
     e: L,
     spring: LTangent<L>,
-) -> (LVector<L>, LAng<L>, LTangent<L>) {
-    let f = force(&c.law, &g.k, e, spring);
+    roll: Option<&Rolling<L>>,
+) -> (LVector<L>, LAng<L>, LTangent<L>, LAng<L>) {
+    let f = force(&c.law, &g.k, e, spring, roll);
     // M = R F_s (paper, after eq. 18): the same torque per unit radius on both.
     let tq = l_tangent_torque(f.ft, &g.k.n);
     (
         f.force.keep(g.mask),
         l_ang_keep(g.mask, tq),
         l_tangent_keep(g.mask, f.spring),
+        l_ang_keep(g.mask, f.roll),
     )
 }
 
@@ -165,11 +189,21 @@ impl Pending {
         }
     }
 
-    /// A block's records from its forces `f` and torques per unit radius `tq` (-f with its
-    /// sign bits flipped: acc + (-f) is acc - f exactly).
+    /// A block's records from its forces `f`, torques per unit radius `tq` and, with rolling
+    /// resistance, rolling torques `roll` on the first particles (-f with its sign bits
+    /// flipped: acc + (-f) is acc - f exactly; the second particles take -roll).
     #[inline(always)]
-    pub(crate) fn fill<L: Lane>(&mut self, f: &LVector<L>, tq: LAng<L>, g: &Shape<L>) {
-        let (ti, tj) = (l_ang_scale(tq, g.ri), l_ang_scale(tq, g.rj));
+    pub(crate) fn fill<L: Lane>(
+        &mut self,
+        f: &LVector<L>,
+        tq: LAng<L>,
+        roll: Option<LAng<L>>,
+        g: &Shape<L>,
+    ) {
+        let (mut ti, mut tj) = (l_ang_scale(tq, g.ri), l_ang_scale(tq, g.rj));
+        if let Some(m) = roll {
+            (ti, tj) = (l_ang_add(ti, m), l_ang_sub(tj, m));
+        }
         let first = l_sum_columns(f, ti);
         let second = l_sum_columns(&f.neg(), tj);
         for q in 0..SUM_GROUPS {

@@ -4,8 +4,9 @@
 //! (largest diameter plus skin), and every pair closer than `r_i + r_j + skin` is listed once
 //! (`i < j` by slot), in CSR form by the first particle. The list stays valid until some particle
 //! has moved more than half the skin since the build. Cost is linear in N. Each listed pair also
-//! carries its tangential spring (m), so contact history lives here; it is handed from the old
-//! list to the new one by the particles' ids, so it survives rebuilds and compaction.
+//! carries its tangential spring (m) and, with rolling resistance, its rolling spring (N m), so
+//! contact history lives here; it is handed from the old list to the new one by the particles'
+//! ids, so it survives rebuilds and compaction.
 //!
 //! Near and far pairs: the pair kernel cuts the list into fixed parts ([`PAIR_PARTS`]), and
 //! within each part the list is stored with the pairs whose gap at the build was under
@@ -19,7 +20,9 @@
 //! saved states and the contact history use it.
 
 use crate::engine::particles::Particles;
-use crate::math::{tangent_reversed, tangent_zero, Real, Tangent, Vector, TANGENT_ZERO};
+use crate::math::{
+    ang_zero, tangent_reversed, tangent_zero, AngVector, Real, Tangent, Vector, TANGENT_ZERO,
+};
 use crate::pairs::kernel::PAIR_PARTS;
 use crate::parallel::{SharedMut, Team};
 
@@ -53,11 +56,17 @@ pub struct NeighbourList {
     pub second: Vec<u32>,
     /// Tangential spring of each pair (m), the accumulated delta_s of eq. 10.
     pub spring: Vec<Tangent>,
+    /// Rolling spring of each pair (N m), the rolling torque on its first particle
+    /// ([`crate::contact::rolling`]), while the list keeps them ([`NeighbourList::set_rolling`]);
+    /// else empty.
+    pub roll: Vec<AngVector>,
     /// Force on the first particle from the last evaluation (N), when the world keeps them
     /// (`World::record_pair_forces`, the force network); empty after a build until then.
     pub force: Vec<Vector>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Whether the pairs keep rolling springs.
+    rolling: bool,
     // --- grid scratch, kept between builds so a rebuild does not allocate once warm ---
     bufs: Vec<PairBuf>,
     /// Where each thread's buffer starts in the joined list.
@@ -75,6 +84,7 @@ pub struct NeighbourList {
     csr_first: Vec<u32>,
     csr_second: Vec<u32>,
     csr_spring: Vec<Tangent>,
+    csr_roll: Vec<AngVector>,
     /// Per pair in CSR order, whether it is far (see [`NeighbourList::store_near_first`]).
     csr_far: Vec<bool>,
     /// Per pair in CSR order, its index in the stored order.
@@ -86,6 +96,8 @@ pub struct NeighbourList {
     old_start: Vec<u32>,
     old_second: Vec<u32>,
     old_spring: Vec<Tangent>,
+    /// The saved list's rolling springs, in its CSR order (empty when it kept none).
+    old_roll: Vec<AngVector>,
     old_slot_of_id: Vec<u32>,
     history_saved: bool,
     slot_of_id: Vec<u32>,
@@ -118,6 +130,23 @@ impl NeighbourList {
         self.first.is_empty()
     }
 
+    /// Whether the pairs keep rolling springs ([`NeighbourList::roll`]).
+    pub fn rolling(&self) -> bool {
+        self.rolling
+    }
+
+    /// Keeps a rolling spring per pair (the law has rolling resistance), or none. Turned on,
+    /// the pairs start from zero torque; turned off, the springs are dropped. Builds carry them
+    /// over as they carry the tangential springs.
+    pub fn set_rolling(&mut self, on: bool) {
+        let m = if on { self.first.len() } else { 0 };
+        if self.rolling != on || self.roll.len() != m {
+            self.roll.clear();
+            self.roll.resize(m, ang_zero());
+        }
+        self.rolling = on;
+    }
+
     /// Remembers the current list's springs by particle id, before the particles are compacted
     /// or reordered. Call before [`NeighbourList::build`]. The list's buffers are set aside as
     /// they are (a swap, no copy), with the map from ids to the slots they index.
@@ -134,11 +163,18 @@ impl NeighbourList {
             old.clear();
             old.extend(self.csr_springs());
             self.old_spring = old;
+            let mut old = std::mem::take(&mut self.old_roll);
+            old.clear();
+            if self.roll.len() == self.first.len() {
+                old.extend(self.stored.iter().map(|&k| self.roll[k as usize]));
+            }
+            self.old_roll = old;
         } else {
             self.old_start.clear();
             self.old_start.resize(n + 1, 0);
             self.old_second.clear();
             self.old_spring.clear();
+            self.old_roll.clear();
         }
         std::mem::swap(&mut self.old_slot_of_id, &mut self.slot_of_id);
         // old_slot_of_id now maps id -> slot of the list just saved.
@@ -159,19 +195,39 @@ impl NeighbourList {
             .unwrap_or(NONE)
     }
 
-    /// The saved spring of the pair of particles whose slots in the saved list are `a` and
-    /// `b` ([`NeighbourList::old_slot`]), seen from `a` (zero when they were not listed).
-    fn old_spring_of(&self, a: u32, b: u32) -> Tangent {
+    /// The index in the saved list of the pair of particles whose slots there are `a` and `b`
+    /// ([`NeighbourList::old_slot`]), and whether it was stored the other way round (`b`
+    /// first); `None` when they were not listed.
+    #[inline(always)]
+    fn old_pair(&self, a: u32, b: u32) -> Option<(usize, bool)> {
         if a == NONE || b == NONE {
-            return tangent_zero();
+            return None;
         }
         // The old list holds the pair once, under its lower slot.
         let (lo, hi) = (a.min(b), a.max(b));
         let r = self.old_start[lo as usize] as usize..self.old_start[lo as usize + 1] as usize;
-        match r.into_iter().find(|&k| self.old_second[k] == hi) {
-            Some(k) if a == lo => self.old_spring[k],
-            Some(k) => tangent_reversed(self.old_spring[k]),
+        r.into_iter()
+            .find(|&k| self.old_second[k] == hi)
+            .map(|k| (k, a != lo))
+    }
+
+    /// The saved spring of the pair of particles whose slots in the saved list are `a` and
+    /// `b` ([`NeighbourList::old_pair`]), seen from `a` (zero when they were not listed).
+    fn old_spring_of(&self, a: u32, b: u32) -> Tangent {
+        match self.old_pair(a, b) {
+            Some((k, false)) => self.old_spring[k],
+            Some((k, true)) => tangent_reversed(self.old_spring[k]),
             None => tangent_zero(),
+        }
+    }
+
+    /// The saved rolling spring of that pair, as the torque on `a` (N m): the torque on the
+    /// other particle is its negative (zero when they were not listed or kept none).
+    fn old_roll_of(&self, a: u32, b: u32) -> AngVector {
+        match self.old_pair(a, b) {
+            Some((k, false)) if !self.old_roll.is_empty() => self.old_roll[k],
+            Some((k, true)) if !self.old_roll.is_empty() => -self.old_roll[k],
+            _ => ang_zero(),
         }
     }
 
@@ -197,12 +253,14 @@ impl NeighbourList {
         self.first.clear();
         self.second.clear();
         self.spring.clear();
+        self.roll.clear();
         if n == 0 {
             self.index_ids(p);
             self.start.push(0);
             self.csr_first.clear();
             self.csr_second.clear();
             self.csr_spring.clear();
+            self.csr_roll.clear();
             self.csr_far.clear();
             self.stored.clear();
             self.finish_build(p);
@@ -515,10 +573,28 @@ impl NeighbourList {
             }
         });
         self.spring = spring;
+        if self.rolling {
+            // The rolling springs by the same lookup (a pass of its own, so that a build
+            // without them is the same loop as before they existed).
+            let mut roll = std::mem::take(&mut self.roll);
+            roll.resize(m, ang_zero());
+            let out = SharedMut::new(&mut roll);
+            let (this, old) = (&*self, &old_of);
+            team.for_each_chunk(m, |_, r| {
+                // SAFETY: chunk ranges are disjoint.
+                let out = unsafe { out.range(r.clone()) };
+                for (o, k) in out.iter_mut().zip(r) {
+                    let (a, b) = (old[this.first[k] as usize], old[this.second[k] as usize]);
+                    *o = this.old_roll_of(a, b);
+                }
+            });
+            self.roll = roll;
+        }
         self.scratch = old_of;
         std::mem::swap(&mut self.first, &mut self.csr_first);
         std::mem::swap(&mut self.second, &mut self.csr_second);
         std::mem::swap(&mut self.spring, &mut self.csr_spring);
+        std::mem::swap(&mut self.roll, &mut self.csr_roll);
         self.store_near_first(team);
         self.finish_build(p);
     }
@@ -533,6 +609,13 @@ impl NeighbourList {
         self.second.resize(m, 0);
         self.spring.resize(m, TANGENT_ZERO);
         self.stored.resize(m, 0);
+        let rolling = self.rolling;
+        self.roll.clear();
+        if rolling {
+            self.roll.resize(m, ang_zero());
+        }
+        let roll = SharedMut::new(&mut self.roll);
+        let cr = &self.csr_roll;
         let (first, second, spring, stored) = (
             SharedMut::new(&mut self.first),
             SharedMut::new(&mut self.second),
@@ -567,6 +650,13 @@ impl NeighbourList {
             for (c, &s) in r.clone().zip(stored.iter()) {
                 let w = s as usize - r.start;
                 (first[w], second[w], spring[w]) = (cf[c], cs[c], csp[c]);
+            }
+            if rolling {
+                // SAFETY: as above.
+                let roll = unsafe { roll.range(r.clone()) };
+                for (c, &s) in r.clone().zip(stored.iter()) {
+                    roll[s as usize - r.start] = cr[c];
+                }
             }
         });
     }
@@ -621,6 +711,10 @@ pub struct NeighbourState {
     pub second: Vec<u32>,
     /// Tangential springs (m), in CSR order.
     pub spring: Vec<Tangent>,
+    /// Rolling springs (N m), in CSR order, where the list keeps them (left out of the file
+    /// where it does not).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub roll: Vec<AngVector>,
     /// Builds so far.
     pub builds: u64,
 }
@@ -634,6 +728,11 @@ impl NeighbourList {
             first: self.csr_first.clone(),
             second: self.csr_second.clone(),
             spring: self.csr_springs().collect(),
+            roll: if self.rolling {
+                self.stored.iter().map(|&k| self.roll[k as usize]).collect()
+            } else {
+                Vec::new()
+            },
             builds: self.builds,
         }
     }
@@ -646,6 +745,10 @@ impl NeighbourList {
         self.csr_first = s.first;
         self.csr_second = s.second;
         self.csr_spring = s.spring;
+        // A list without rolling springs in the file keeps none until told to
+        // ([`NeighbourList::set_rolling`]).
+        self.rolling = !s.roll.is_empty();
+        self.csr_roll = s.roll;
         // Stored as the build stored it: the far flags from the positions at that build.
         let far_gap = FAR_GAP_OF_SKIN * self.skin;
         let (cf, cs) = (&self.csr_first, &self.csr_second);

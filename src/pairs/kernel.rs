@@ -22,9 +22,10 @@ use crate::contact::{ContactLaw, Kinematics};
 use crate::math::avx2::F64x4;
 use crate::math::lanes::Lane;
 use crate::math::{
-    ang_zero, l_gather_tangents, l_load_tangents, l_scatter_tangents, l_store_tangents,
-    l_tangent_keep, l_tangent_of_scalar, l_tangent_scalar, l_tangent_zero, AngVector, LVector,
-    Real, Tangent, Vector,
+    ang_zero, l_ang_keep, l_ang_of_scalar, l_ang_scalar, l_ang_zero, l_gather_ang,
+    l_gather_tangents, l_load_angs, l_load_tangents, l_scatter_angs, l_scatter_tangents,
+    l_store_angs, l_store_tangents, l_tangent_keep, l_tangent_of_scalar, l_tangent_scalar,
+    l_tangent_zero, AngVector, LVector, Real, Tangent, Vector,
 };
 
 /// What the pair kernel reads.
@@ -82,11 +83,14 @@ impl PairSum {
     }
 }
 
-/// What the pair kernel writes: per pair of its part the spring and the force, and per
+/// What the pair kernel writes: per pair of its part the springs and the force, and per
 /// particle the part's sums of force and torque.
 pub(crate) struct PairOutput<'a> {
     /// Tangential spring per pair (m).
     pub spring: &'a mut [Tangent],
+    /// Rolling spring torque per pair on its first particle (N m), with rolling resistance
+    /// (the law's `mu_r > 0`); else empty.
+    pub roll: &'a mut [AngVector],
     /// Force on the first particle per pair (N), when kept (the force network).
     pub force: Option<&'a mut [Vector]>,
     /// Sums of pair forces and torques per particle, from slot `slot0` on.
@@ -126,10 +130,18 @@ pub(crate) fn check_slots(
         .all(|&i| (i as usize) < n_part && (i as usize).wrapping_sub(slot0) < n_acc)
 }
 
-/// The lengths every kernel checks (cheap); returns the number of pairs.
-fn check_lengths(first: &[u32], second: &[u32], eta: &[Real], out: &PairOutput) -> usize {
+/// The lengths every kernel checks (cheap), `roll` whether it makes rolling resistance;
+/// returns the number of pairs.
+fn check_lengths(
+    first: &[u32],
+    second: &[u32],
+    eta: &[Real],
+    out: &PairOutput,
+    roll: bool,
+) -> usize {
     let len = first.len();
     assert!(second.len() == len && eta.len() == len && out.spring.len() == len);
+    assert!(!roll || out.roll.len() == len);
     assert!(out.force.as_ref().is_none_or(|f| f.len() == len));
     assert!(first.is_empty() || out.slot0 <= first[0] as usize);
     len
@@ -150,10 +162,15 @@ fn check_lengths(first: &[u32], second: &[u32], eta: &[Real], out: &PairOutput) 
 /// over go through the same code one lane wide. Either way the pairs are added in list order,
 /// so `far_from` changes the time, not the results.
 ///
+/// `ROLL`: with rolling resistance (the law's `mu_r > 0`), each pair's rolling spring is read
+/// and written as its tangential spring is, and its rolling torque added to both particles'
+/// sums. Without it none of that is compiled in: the kernel is the one of a law that has no
+/// rolling resistance.
+///
 /// # Safety
 /// See [`PairKernel`].
 #[inline(always)]
-unsafe fn lanes<L: Lane>(
+unsafe fn lanes<L: Lane, const ROLL: bool>(
     inp: &PairInput,
     first: &[u32],
     second: &[u32],
@@ -161,9 +178,11 @@ unsafe fn lanes<L: Lane>(
     out: PairOutput,
     far_from: usize,
 ) {
-    let len = check_lengths(first, second, eta, &out);
+    let len = check_lengths(first, second, eta, &out, ROLL);
     let (acc, s0) = (out.acc.as_mut_ptr(), out.slot0);
     let sp = out.spring.as_mut_ptr();
+    // (Not read or written without ROLL.)
+    let rp = out.roll.as_mut_ptr();
     let mut force = out.force;
     let w = L::WIDTH;
     let c = Ctx::<L>::new(inp);
@@ -202,6 +221,9 @@ unsafe fn lanes<L: Lane>(
             let g = block::geometry(&c, &i, &j);
             if g.touch == 0 {
                 l_store_tangents::<L>(l_tangent_zero(), sp, b);
+                if ROLL {
+                    l_store_angs::<L>(l_ang_zero(), rp, b);
+                }
                 if let Some(force) = force.as_mut() {
                     force[b..b + w].fill(Vector::zeros());
                 }
@@ -213,11 +235,21 @@ unsafe fn lanes<L: Lane>(
         }
         for (g, &b) in shapes[..got].iter().zip(&starts[..got]) {
             let e = L::load(eta.as_ptr().add(b));
-            let (f, tq, s_new) = block::forces(&c, g, e, l_load_tangents(sp, b));
+            let springs = l_load_tangents(sp, b);
+            let (f, tq, s_new, m_new) = if ROLL {
+                let (i, j) = (slots(first, &|l| b + l), slots(second, &|l| b + l));
+                let r = block::rolling(&c, (&i, &j), g, l_load_angs(rp, b));
+                block::forces(&c, g, e, springs, Some(&r))
+            } else {
+                block::forces(&c, g, e, springs, None)
+            };
             l_store_tangents(s_new, sp, b);
+            if ROLL {
+                l_store_angs(m_new, rp, b);
+            }
             keep(&mut force, &L::idx(|l| b + l), &f);
             pending.add::<L>(|l| pending.k + l, list, acc, s0);
-            pending.fill(&f, tq, g);
+            pending.fill(&f, tq, ROLL.then_some(m_new), g);
             pending.k = b;
         }
     }
@@ -237,6 +269,9 @@ unsafe fn lanes<L: Lane>(
         // The springs of the pairs that do not touch zeroed, the others kept (a select, not a
         // branch per lane).
         l_store_tangents(l_tangent_keep(mask, l_load_tangents::<L>(sp, k)), sp, k);
+        if ROLL {
+            l_store_angs(l_ang_keep(mask, l_load_angs::<L>(rp, k)), rp, k);
+        }
         if let Some(force) = force.as_mut() {
             // (The touching ones are written when they are computed.)
             force[k..k + w].fill(Vector::zeros());
@@ -255,11 +290,20 @@ unsafe fn lanes<L: Lane>(
         let (i, j) = (slots(first, &|l| idx[l]), slots(second, &|l| idx[l]));
         let g = block::shape(&c, (&i, &j), &block::geometry(&c, &i, &j));
         let e = L::gather(eta.as_ptr(), &idx);
-        let (f, tq, s_new) = block::forces(&c, &g, e, l_gather_tangents(sp, &idx));
+        let springs = l_gather_tangents(sp, &idx);
+        let (f, tq, s_new, m_new) = if ROLL {
+            let r = block::rolling(&c, (&i, &j), &g, l_gather_ang(rp, &idx));
+            block::forces(&c, &g, e, springs, Some(&r))
+        } else {
+            block::forces(&c, &g, e, springs, None)
+        };
         l_scatter_tangents(s_new, sp, &idx);
+        if ROLL {
+            l_scatter_angs(m_new, rp, &idx);
+        }
         keep(&mut force, &idx, &f);
         pending.add::<L>(|l| pending.k + l, list, acc, s0);
-        pending.fill(&f, tq, &g);
+        pending.fill(&f, tq, ROLL.then_some(m_new), &g);
         pending.add::<L>(|l| idx[l], list, acc, s0);
         pending.touch = 0;
     }
@@ -272,12 +316,21 @@ unsafe fn lanes<L: Lane>(
         let (i, j) = ([first[kc] as usize], [second[kc] as usize]);
         let g = block::geometry(&one, &i, &j);
         let g = block::shape(&one, (&i, &j), &g);
-        let (f, tq, s_new) = block::forces(&one, &g, eta[kc], l_tangent_of_scalar(*sp.add(kc)));
+        let spring = l_tangent_of_scalar(*sp.add(kc));
+        let (f, tq, s_new, m_new) = if ROLL {
+            let r = block::rolling(&one, (&i, &j), &g, l_ang_of_scalar(*rp.add(kc)));
+            block::forces(&one, &g, eta[kc], spring, Some(&r))
+        } else {
+            block::forces(&one, &g, eta[kc], spring, None)
+        };
         *sp.add(kc) = l_tangent_scalar(s_new);
+        if ROLL {
+            *rp.add(kc) = l_ang_scalar(m_new);
+        }
         if let Some(force) = force.as_mut() {
             force[kc] = f.vector();
         }
-        single.fill(&f, tq, &g);
+        single.fill(&f, tq, ROLL.then_some(m_new), &g);
         single.add::<Real>(|_| kc, list, acc, s0);
     }
 }
@@ -298,7 +351,27 @@ unsafe fn scalar(
     out: PairOutput,
     far_from: usize,
 ) {
-    lanes::<Real>(inp, a, b, e, out, far_from)
+    if inp.law.has_rolling() {
+        return scalar_rolling(inp, a, b, e, out, far_from);
+    }
+    lanes::<Real, false>(inp, a, b, e, out, far_from)
+}
+
+/// [`scalar`] with rolling resistance (its own function, so that the kernel without it is
+/// compiled as before).
+///
+/// # Safety
+/// See [`PairKernel`].
+#[inline(never)]
+unsafe fn scalar_rolling(
+    inp: &PairInput,
+    a: &[u32],
+    b: &[u32],
+    e: &[Real],
+    out: PairOutput,
+    far_from: usize,
+) {
+    lanes::<Real, true>(inp, a, b, e, out, far_from)
 }
 
 /// The kernel on four AVX2 lanes.
@@ -308,7 +381,28 @@ unsafe fn scalar(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn avx2(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput, far: usize) {
-    lanes::<F64x4>(inp, a, b, e, out, far)
+    if inp.law.has_rolling() {
+        return avx2_rolling(inp, a, b, e, out, far);
+    }
+    lanes::<F64x4, false>(inp, a, b, e, out, far)
+}
+
+/// [`avx2`] with rolling resistance.
+///
+/// # Safety
+/// See [`PairKernel`]; the CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+unsafe fn avx2_rolling(
+    inp: &PairInput,
+    a: &[u32],
+    b: &[u32],
+    e: &[Real],
+    out: PairOutput,
+    far: usize,
+) {
+    lanes::<F64x4, true>(inp, a, b, e, out, far)
 }
 
 /// The kernel this CPU runs best (detected once), or the one `SILOFLOW_SIMD` names.
@@ -404,7 +498,18 @@ pub(crate) mod tests {
         return Vector::new(a.sin(), a.cos(), (2.0 * a).sin()) * 1e-4;
     }
 
-    type Out = (Vec<Tangent>, Vec<Vector>, Vec<PairSum>);
+    /// A rolling spring to start pair `k` from (N m; some beyond the cap of a 0.05 rolling
+    /// friction, which the kernel then caps, most below it).
+    fn roll0(k: usize) -> AngVector {
+        let a = k as Real * 0.61;
+        #[cfg(not(dim3))]
+        return a.cos() * 4e-3;
+        #[cfg(dim3)]
+        return Vector::new(a.cos(), (3.0 * a).sin(), a.sin()) * 2.5e-3;
+    }
+
+    /// Springs, forces, sums and rolling springs (empty without rolling resistance).
+    type Out = (Vec<Tangent>, Vec<Vector>, Vec<PairSum>, Vec<AngVector>);
 
     /// The kernel's three passes over the list, cut in two halves; `far_from(len)` gives a
     /// half's far start, and `keep` keeps the pair forces (else they are left zero).
@@ -423,6 +528,11 @@ pub(crate) mod tests {
             })
             .collect();
         let mut spring: Vec<Tangent> = (0..m).map(spring0).collect();
+        let mut roll: Vec<AngVector> = if law.has_rolling() {
+            (0..m).map(roll0).collect()
+        } else {
+            Vec::new()
+        };
         let mut force = vec![Vector::zeros(); m];
         let n = p.len();
         let mut acc = vec![PairSum::zero(); n];
@@ -439,7 +549,8 @@ pub(crate) mod tests {
             let h = m / 2;
             let (s1, s2) = spring.split_at_mut(h);
             let (f1, f2) = force.split_at_mut(h);
-            for (a, b, s, f) in [(0, h, s1, f1), (h, m, s2, f2)] {
+            let (r1, r2) = roll.split_at_mut(if law.has_rolling() { h } else { 0 });
+            for (a, b, s, f, rl) in [(0, h, s1, f1, r1), (h, m, s2, f2, r2)] {
                 assert!(check_slots(&nl.first, &nl.second, n, 0, n));
                 // The first part without the pairs' reach (the kernels compute it), the second
                 // with it.
@@ -461,6 +572,7 @@ pub(crate) mod tests {
                         &eta[a..b],
                         PairOutput {
                             spring: s,
+                            roll: rl,
                             force: keep.then_some(f),
                             acc: &mut acc,
                             slot0: 0,
@@ -470,7 +582,7 @@ pub(crate) mod tests {
                 };
             }
         }
-        (spring, force, acc)
+        (spring, force, acc, roll)
     }
 
     #[test]
@@ -526,18 +638,25 @@ pub(crate) mod tests {
         let twice: Vec<usize> = order.iter().chain(&order).copied().collect();
         resumed.first = twice.iter().map(|&k| built.first[k]).collect();
         resumed.second = twice.iter().map(|&k| built.second[k]).collect();
-        for (p, nl, mu) in [
+        // Each list without and with rolling resistance (mu_r 0.05), and rolling resistance
+        // without sliding friction.
+        let lists = [
             (&p, &resumed, 0.33),
             (&p, &built, 0.33),
             (&p, &built, 0.0),
             (&p, &reversed, 0.33),
             (&p, &scrambled, 0.33),
             (&pressed, &built, 0.33),
-        ] {
+        ];
+        let with_rolling = lists
+            .iter()
+            .flat_map(|&(p, nl, mu)| [(p, nl, mu, 0.0), (p, nl, mu, 0.05)]);
+        for (p, nl, mu, mu_r) in with_rolling {
             let law = ContactLaw {
                 kn: 2.8322e4,
                 ks: 2.574e4,
                 mu,
+                mu_r,
                 damping: Damping::Gamma(8250.0),
             };
             let plain = run(named("off"), (p, nl), law, |len| len, true);
@@ -561,6 +680,30 @@ pub(crate) mod tests {
                 mu == 0.0 || short || slipping > 10,
                 "only {slipping} contacts near the cap"
             );
+            if mu_r > 0.0 {
+                // Rolling springs at their cap (mu_r R_r |F_n|) and below it, zero where the
+                // pair does not touch.
+                let (mut capped, mut below) = (0, 0);
+                for k in 0..nl.len() {
+                    let (i, j) = (nl.first[k] as usize, nl.second[k] as usize);
+                    let m = crate::math::ang_norm_squared(plain.3[k]).sqrt();
+                    if plain.1[k] == Vector::zeros() {
+                        assert!(m == 0.0, "pair {k} does not touch, rolling spring {m}");
+                        continue;
+                    }
+                    let r_r = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+                    let cap = mu_r * r_r * (plain.1[k].dot(&(p.pos[i] - p.pos[j]).normalize()));
+                    if m >= 0.999 * cap.abs() {
+                        capped += 1;
+                    } else {
+                        below += 1;
+                    }
+                }
+                assert!(
+                    short && capped + below > 2 || capped > 10 && below > 10,
+                    "{capped} rolling springs at the cap, {below} below"
+                );
+            }
             // Where the far pairs begin is a hint for the lane kernel: every pair collected
             // (0), a third, none (the whole list, or more).
             let fars: [fn(usize) -> usize; 4] = [|_| 0, |len| len / 3, |len| len, |_| usize::MAX];
@@ -568,14 +711,14 @@ pub(crate) mod tests {
                 for (f, far) in fars.iter().enumerate() {
                     assert!(
                         run(named(name), (p, nl), law, *far, true) == plain,
-                        "kernel {name}, mu {mu}, far start {f}"
+                        "kernel {name}, mu {mu}, mu_r {mu_r}, far start {f}"
                     );
                 }
                 // Without the kept forces: the same springs and sums.
-                let (spring, _, acc) = run(named(name), (p, nl), law, |len| len / 3, false);
+                let (spring, _, acc, roll) = run(named(name), (p, nl), law, |len| len / 3, false);
                 assert!(
-                    spring == plain.0 && acc == plain.2,
-                    "kernel {name}, mu {mu}"
+                    spring == plain.0 && acc == plain.2 && roll == plain.3,
+                    "kernel {name}, mu {mu}, mu_r {mu_r}"
                 );
             }
         }

@@ -25,6 +25,8 @@ pub(crate) struct PairView {
     pub(crate) eta: SharedMut<Real>,
     pub(crate) reach2: SharedMut<Real>,
     pub(crate) spring: SharedMut<Tangent>,
+    /// Rolling springs (N m), with rolling resistance; else empty.
+    pub(crate) roll: SharedMut<AngVector>,
     pub(crate) force: SharedMut<Vector>,
     pub(crate) acc: SharedMut<PairSum>,
     pub(crate) part_slots: SharedMut<Range<usize>>,
@@ -32,6 +34,15 @@ pub(crate) struct PairView {
     pub(crate) record: bool,
     /// The sums are zero already (`World::acc_zero`).
     pub(crate) zeroed: bool,
+}
+
+/// Where the springs of the parts made ahead are kept, to be put back ([`PairView::undo`]):
+/// per pair of the list its tangential spring (m) and, with rolling resistance, its rolling
+/// spring (N m; else empty).
+#[derive(Clone, Copy)]
+pub(crate) struct Kept {
+    pub(crate) spring: SharedMut<Tangent>,
+    pub(crate) roll: SharedMut<AngVector>,
 }
 
 impl PairView {
@@ -47,7 +58,7 @@ impl PairView {
         &self,
         parts: Range<usize>,
         mine: &Range<usize>,
-        kept: SharedMut<Tangent>,
+        kept: Kept,
         go_on: &dyn Fn() -> bool,
     ) -> usize {
         let starts = self.part_slots.all();
@@ -58,7 +69,12 @@ impl PairView {
             && starts[ahead].end <= mine.end
         {
             let r = self.pairs(ahead);
-            kept.range(r.clone()).copy_from_slice(self.spring.get(r));
+            kept.spring
+                .range(r.clone())
+                .copy_from_slice(self.spring.get(r.clone()));
+            if !self.roll.is_empty() {
+                kept.roll.range(r.clone()).copy_from_slice(self.roll.get(r));
+            }
             self.part(ahead);
             ahead += 1;
         }
@@ -71,14 +87,20 @@ impl PairView {
         q * m / PAIR_PARTS..(q + 1) * m / PAIR_PARTS
     }
 
-    /// Undoes [`PairView::part`] `q`: its springs set back to `kept` (those before it), its
+    /// Undoes [`PairView::part`] `q`: its springs set back to those `kept` before it, its
     /// sums zeroed. Its forces, when kept, are left: the next pair loop writes them all.
     ///
     /// # Safety
     /// As [`PairView::part`].
-    pub(crate) unsafe fn undo(&self, q: usize, kept: &[Tangent]) {
+    pub(crate) unsafe fn undo(&self, q: usize, kept: Kept) {
         let n = self.pos.len();
-        self.spring.range(self.pairs(q)).copy_from_slice(kept);
+        let r = self.pairs(q);
+        self.spring
+            .range(r.clone())
+            .copy_from_slice(kept.spring.get(r.clone()));
+        if !self.roll.is_empty() {
+            self.roll.range(r.clone()).copy_from_slice(kept.roll.get(r));
+        }
         let slots = self.part_slots.all()[q].clone();
         let acc = self.acc.range(q * n + slots.start..q * n + slots.end);
         std::ptr::write_bytes(acc.as_mut_ptr(), 0, acc.len());
@@ -107,6 +129,11 @@ impl PairView {
         // Parts cover disjoint pair ranges and disjoint accumulator ranges.
         let out = PairOutput {
             spring: self.spring.range(r.clone()),
+            roll: if self.roll.is_empty() {
+                &mut []
+            } else {
+                self.roll.range(r.clone())
+            },
             force: self.record.then(|| self.force.range(r.clone())),
             acc: self.acc.range(acc),
             slot0: slots.start,

@@ -1,13 +1,13 @@
 //! Particle-wall contacts (paper eq. 11-17): the wall loop's view of the particles, and the
 //! contacts of one particle with the walls it may touch.
 
-use crate::contact::{force, ContactForce, ContactLaw, Kinematics, LawLanes};
+use crate::contact::{force, ContactForce, ContactLaw, Kinematics, LawLanes, Rolling};
 use crate::engine::particles::{WallSpring, MAX_WALL_CONTACTS};
 use crate::engine::slots_in;
 use crate::integrate::Integrator;
 use crate::math::{
-    ang_cross, ang_zero, l_tangent_of_scalar, l_tangent_scalar, tangent_torque, tangent_zero,
-    AngVector, LVector, Real, Vector,
+    ang_cross, ang_zero, l_ang_of_scalar, l_ang_scalar, l_tangent_of_scalar, l_tangent_scalar,
+    tangent_torque, tangent_zero, AngVector, LVector, Real, Vector,
 };
 use crate::parallel::SharedMut;
 use crate::walls::forces::{WallForce, WallLog};
@@ -28,6 +28,8 @@ pub(crate) struct WallView {
     pub(crate) radius: SharedMut<Real>,
     pub(crate) mass: SharedMut<Real>,
     pub(crate) ws: SharedMut<[WallSpring; MAX_WALL_CONTACTS]>,
+    /// The wall contacts' rolling springs (N m), with rolling resistance; else empty.
+    pub(crate) wr: SharedMut<[AngVector; MAX_WALL_CONTACTS]>,
     pub(crate) wf: SharedMut<[WallForce; MAX_WALL_CONTACTS]>,
     pub(crate) wall_f: SharedMut<Vector>,
     pub(crate) wall_t: SharedMut<AngVector>,
@@ -66,6 +68,29 @@ impl WallView {
     /// No other thread may touch the slots `r` of the written arrays meanwhile, nor write the
     /// particles' positions, velocities, angular velocities, radii or masses.
     pub(crate) unsafe fn run(&self, r: Range<usize>) {
+        if self.law.has_rolling() {
+            self.run_rolling(r)
+        } else {
+            self.run_with::<false>(r)
+        }
+    }
+
+    /// [`WallView::run`] with rolling resistance (its own function, so that the loop without
+    /// it is compiled as before).
+    ///
+    /// # Safety
+    /// As [`WallView::run`].
+    #[inline(never)]
+    unsafe fn run_rolling(&self, r: Range<usize>) {
+        self.run_with::<true>(r)
+    }
+
+    /// [`WallView::run`], with rolling resistance where `ROLL`.
+    ///
+    /// # Safety
+    /// As [`WallView::run`].
+    #[inline(always)]
+    unsafe fn run_with<const ROLL: bool>(&self, r: Range<usize>) {
         let cand = slots_in(self.wall_candidates.all(), r);
         let (x, v, om) = (self.x.all(), self.v.all(), self.om.all());
         let (radius, mass, walls, mask) = (
@@ -86,6 +111,11 @@ impl WallView {
             } else {
                 None
             };
+            let rolls = if ROLL {
+                Some(&mut self.wr.range(i..i + 1)[0])
+            } else {
+                None
+            };
             let (fw, tw, crossed) = wall_contacts(
                 walls,
                 mask[i],
@@ -96,7 +126,7 @@ impl WallView {
                 om[i],
                 radius[i],
                 mass[i],
-                &mut self.ws.range(i..i + 1)[0],
+                (&mut self.ws.range(i..i + 1)[0], rolls),
                 self.dt,
                 self.integ,
                 rec,
@@ -111,8 +141,10 @@ impl WallView {
 }
 
 /// Wall contacts of one particle (paper eq. 11-17) with the walls of `mask`. Returns the
-/// force on the particle and the torque, updates the particle's wall springs, and writes the
-/// forces on the walls to `rec` when the pressure is recorded.
+/// force on the particle and the torque, updates the particle's wall springs (and, given them,
+/// its wall contacts' rolling springs: rolling resistance, [`crate::contact::rolling`], with
+/// the particle's radius as the rolling radius), and writes the forces on the walls to `rec`
+/// when the pressure is recorded.
 ///
 /// Corner rule: where two walls meet, a particle touching the shared end point of one wall
 /// and the middle of the other feels only the middle contact, and two end contacts at the same
@@ -129,7 +161,10 @@ pub(crate) fn wall_contacts(
     omega: AngVector,
     r: Real,
     m: Real,
-    springs: &mut [WallSpring; MAX_WALL_CONTACTS],
+    (springs, rolls): (
+        &mut [WallSpring; MAX_WALL_CONTACTS],
+        Option<&mut [AngVector; MAX_WALL_CONTACTS]>,
+    ),
     dt: Real,
     integ: Integrator,
     rec: Option<&mut [WallForce; MAX_WALL_CONTACTS]>,
@@ -148,9 +183,13 @@ pub(crate) fn wall_contacts(
     }
     let mut f = Vector::zeros();
     let mut t = ang_zero();
+    let mut rolls = rolls;
     if nh == 0 {
         if springs[0].wall != u32::MAX {
             *springs = [WallSpring::NONE; MAX_WALL_CONTACTS];
+            if let Some(rolls) = rolls {
+                *rolls = [ang_zero(); MAX_WALL_CONTACTS];
+            }
         }
         if let Some(rec) = rec {
             *rec = [WallForce::NONE; MAX_WALL_CONTACTS];
@@ -173,6 +212,7 @@ pub(crate) fn wall_contacts(
     // place field by field: an array built on the stack and copied whole was read back with
     // wider loads than its stores, which cannot forward (13 % of the wall contacts' time).
     let old = *springs;
+    let old_rolls = rolls.as_ref().map(|r| **r);
     let mut rec = rec;
     let mut no = 0;
     for a in 0..nh {
@@ -211,7 +251,17 @@ pub(crate) fn wall_contacts(
         let vc = v + ang_cross(omega, &(-h.n * r)) - wall.vel;
         let eta = integ.effective_eta(law.eta(m), m, dt);
         let k = Kinematics::new(LVector::of(&h.n), overlap, &LVector::of(&vc));
-        let c = force(lanes, &k, eta, l_tangent_of_scalar(spring));
+        // The rolling spring of this wall's contact, if kept (a wall does not turn).
+        let roll = old_rolls.map(|o| Rolling {
+            w_rel: l_ang_of_scalar(omega),
+            radius: r,
+            torque: l_ang_of_scalar(
+                old.iter()
+                    .position(|s| s.wall == w as u32)
+                    .map_or(ang_zero(), |q| o[q]),
+            ),
+        });
+        let c = force(lanes, &k, eta, l_tangent_of_scalar(spring), roll.as_ref());
         spring = l_tangent_scalar(c.spring);
         let cf = ContactForce {
             force: c.force.vector(),
@@ -224,6 +274,11 @@ pub(crate) fn wall_contacts(
             wall: w as u32,
             spring,
         };
+        if let Some(rolls) = rolls.as_mut() {
+            let m_r = l_ang_scalar(c.roll);
+            t += m_r;
+            rolls[no] = m_r;
+        }
         if let Some(rec) = rec.as_mut() {
             rec[no] = WallForce {
                 wall: w as u32,
@@ -237,6 +292,9 @@ pub(crate) fn wall_contacts(
     }
     for k in no..MAX_WALL_CONTACTS {
         springs[k] = WallSpring::NONE;
+        if let Some(rolls) = rolls.as_mut() {
+            rolls[k] = ang_zero();
+        }
         if let Some(rec) = rec.as_mut() {
             rec[k] = WallForce::NONE;
         }

@@ -14,6 +14,7 @@ pub fn law(damping: Damping, mu: Real) -> ContactLaw {
         kn: 2.8322e4,
         ks: 2.5740e4,
         mu,
+        mu_r: 0.0,
         damping,
     }
 }
@@ -73,6 +74,7 @@ pub fn pressed(
         kn: 2.8322e4,
         ks: 0.0,
         mu: 0.0,
+        mu_r: 0.0,
         damping,
     };
     let r: Real = 0.003;
