@@ -90,6 +90,29 @@ fn negative_size_is_refused() {
 }
 
 #[test]
+fn a_rolling_friction_outside_zero_to_one_is_refused_with_its_key_and_value() {
+    let good = GOOD.replace(
+        "[materials.particle_wall]\n",
+        "[materials.particle_wall]\nrolling_friction = 0.05\n",
+    );
+    assert_eq!(Scenario::from_str(&good, "t").unwrap().pw.mu_r, 0.05);
+    assert_eq!(Scenario::from_str(GOOD, "t").unwrap().pp.mu_r, 0.0);
+    for bad in ["-0.05", "1.5"] {
+        let e = err(&good.replace(
+            "rolling_friction = 0.05",
+            &format!("rolling_friction = {bad}"),
+        ));
+        assert_eq!(e.key, "materials.particle_wall.rolling_friction", "{e}");
+        assert_eq!(e.line, Some(24), "{e}");
+        assert!(e.message.contains(&format!("got {bad}")), "{e}");
+        assert!(
+            e.message.contains("from 0 (no rolling resistance) to 1"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
 fn outlet_wider_than_silo_is_refused() {
     let e = err(&GOOD.replace("outlet_width_m = 0.06", "outlet_width_m = 0.5"));
     assert_eq!(e.key, "silo.outlet_width_m");

@@ -133,14 +133,33 @@ impl Ctx<'_> {
             m.ks_n_per_m.unwrap_or(table.1),
         )?;
         let mu = self.non_negative(&format!("{key}.mu"), m.mu.unwrap_or(table.2))?;
+        let mu_r = self.rolling_friction(
+            &format!("{key}.rolling_friction"),
+            m.rolling_friction.unwrap_or(0.0),
+        )?;
         let damping = self.damping(&format!("{key}.damping"), m.damping)?;
         Ok(ContactLaw {
             kn,
             ks,
             mu,
-            mu_r: 0.0,
+            mu_r,
             damping,
         })
+    }
+
+    /// A rolling friction coefficient mu_r (-): from 0 (none) to 1.
+    pub(crate) fn rolling_friction(&self, key: &str, v: Real) -> Result<Real, ScenarioError> {
+        if v.is_finite() && (0.0..=1.0).contains(&v) {
+            return Ok(v);
+        }
+        Err(self.err(
+            key,
+            format!(
+                "must be a rolling friction coefficient mu_r from 0 (no rolling resistance) to 1 \
+                 (dimensionless: the rolling torque is capped at mu_r R |F_n|; soybeans take about \
+                 0.05), got {v}"
+            ),
+        ))
     }
 
     /// Refuses keys present for a method that does not use them.

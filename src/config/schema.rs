@@ -160,6 +160,8 @@ pub(crate) struct MaterialSec {
     pub(crate) kn_n_per_m: Option<Real>,
     pub(crate) ks_n_per_m: Option<Real>,
     pub(crate) mu: Option<Real>,
+    /// Rolling friction coefficient mu_r (-), 0 (no rolling resistance) by default.
+    pub(crate) rolling_friction: Option<Real>,
     pub(crate) damping: Option<DampingSec>,
 }
 
