@@ -4,11 +4,17 @@
 //! settling damping when a fill settles) it reports the reduced mass, damping coefficient and
 //! ratio, restitution, contact time and the stable dt of the chosen integrator: normal direction
 //! with its dashpot (notes/physics.md) and the undamped tangential spring, whose frequency
-//! sqrt(k_s / m_t) with 1/m_t = sum(1/m + R^2/I) is the higher one for spheres and disks.
+//! sqrt(k_s / m_t) with 1/m_t = sum(1/m + R^2/I) is the higher one for spheres and disks. With
+//! rolling friction it also reports the rolling stiffness k_r = 2.25 k_n mu_r^2 R_r^2
+//! ([`crate::contact::rolling`]) and the undamped rolling spring's frequency sqrt(k_r / I*),
+//! I* = I_1 I_2 / (I_1 + I_2) the reduced moment of inertia about the centres (the particle's
+//! own I at a wall): the spring turns the two bodies against each other, and taking their
+//! centres as fixed gives the highest frequency of that motion. It is far below the normal one
+//! (for equal spheres w_r / w_0 = 1.19 mu_r), so it bounds dt only for very large mu_r.
 
 use crate::config::Scenario;
 use crate::contact::damping::{contact_time, damping_ratio, restitution_from_zeta};
-use crate::contact::{ContactLaw, Damping};
+use crate::contact::{rolling, ContactLaw, Damping};
 use crate::integrate::{Integrator, Stability};
 use crate::math::Real;
 use std::fmt;
@@ -32,6 +38,16 @@ pub struct ContactReport {
     pub w0: Real,
     /// Tangential natural frequency (rad/s).
     pub w_t: Real,
+    /// Sliding friction coefficient mu (-).
+    pub mu: Real,
+    /// Rolling friction coefficient mu_r (-).
+    pub mu_r: Real,
+    /// Rolling stiffness k_r (N m / rad), zero without rolling friction.
+    pub k_r: Real,
+    /// Reduced moment of inertia I* (kg m^2) the rolling spring turns.
+    pub inertia_eff: Real,
+    /// Rolling natural frequency sqrt(k_r / I*) (rad/s).
+    pub w_r: Real,
     /// Largest stable dt (s), or None when the scheme is unstable at any dt.
     pub stable_dt: Option<Real>,
     /// For unstable schemes: growth per step at the scenario's dt.
@@ -81,9 +97,21 @@ fn contact(
     let zeta = damping_ratio(law.kn, eta, m_eff);
     let w0 = (law.kn / m_eff).sqrt();
     let w_t = (law.ks * inv_mt).sqrt();
+    // Rolling radius: r_1 r_2 / (r_1 + r_2) for a pair, r at a wall.
+    let r_r = match bodies {
+        [a, b] => a.1 * b.1 / (a.1 + b.1),
+        _ => bodies[0].1,
+    };
+    let inertia_eff = 1.0 / bodies.iter().map(|b| 1.0 / b.2).sum::<Real>();
+    let k_r = if law.has_rolling() {
+        rolling::stiffness(law.kn, law.mu_r, r_r)
+    } else {
+        0.0
+    };
+    let w_r = (k_r / inertia_eff).sqrt();
     let mut stable = Some(Real::INFINITY);
     let mut growth = None;
-    for (w, z) in [(w0, zeta), (w_t, 0.0)] {
+    for (w, z) in [(w0, zeta), (w_t, 0.0), (w_r, 0.0)] {
         if w == 0.0 {
             continue;
         }
@@ -104,6 +132,11 @@ fn contact(
         t_c: contact_time(law.kn, eta, m_eff),
         w0,
         w_t,
+        mu: law.mu,
+        mu_r: law.mu_r,
+        k_r,
+        inertia_eff,
+        w_r,
         stable_dt: stable,
         growth_per_step: growth,
     }
@@ -190,8 +223,17 @@ impl fmt::Display for CheckReport {
         }
         writeln!(
             f,
-            "  {:<44} {:>10} {:>10} {:>8} {:>7} {:>10} {:>7} {:>11}",
-            "contact", "m* (kg)", "eta N s/m", "zeta", "e", "t_c (s)", "t_c/dt", "stable dt"
+            "  {:<44} {:>10} {:>10} {:>8} {:>7} {:>10} {:>7} {:>5} {:>5} {:>11}",
+            "contact",
+            "m* (kg)",
+            "eta N s/m",
+            "zeta",
+            "e",
+            "t_c (s)",
+            "t_c/dt",
+            "mu",
+            "mu_r",
+            "stable dt"
         )?;
         for c in &self.contacts {
             let st = match (c.stable_dt, c.growth_per_step) {
@@ -201,7 +243,7 @@ impl fmt::Display for CheckReport {
             };
             writeln!(
                 f,
-                "  {:<44} {:>10.3e} {:>10.3e} {:>8.3} {:>7.3} {:>10.3e} {:>7.1} {:>11}",
+                "  {:<44} {:>10.3e} {:>10.3e} {:>8.3} {:>7.3} {:>10.3e} {:>7.1} {:>5.3} {:>5.3} {:>11}",
                 c.label,
                 c.m_eff,
                 c.eta,
@@ -209,8 +251,25 @@ impl fmt::Display for CheckReport {
                 c.restitution,
                 c.t_c,
                 c.t_c / self.dt,
+                c.mu,
+                c.mu_r,
                 st
             )?;
+            if c.k_r > 0.0 {
+                // The rolling spring's own bound, with the integrator's undamped limit.
+                let bound = match self.integrator.stability(c.w_r, 0.0, self.dt) {
+                    Stability::Below(s) => format!("stable below dt = {s:.3e} s"),
+                    Stability::Never { .. } => "unstable at any dt".into(),
+                };
+                writeln!(
+                    f,
+                    "  {:<44} k_r = {:.3e} N m/rad (2.25 k_n mu_r^2 R_r^2), I* = {:.3e} kg m^2, w_r = sqrt(k_r / I*) = {:.3e} rad/s: {bound}",
+                    "  rolling spring",
+                    c.k_r,
+                    c.inertia_eff,
+                    c.w_r
+                )?;
+            }
         }
         match self.stable_dt {
             Some(s) if self.dt <= s => {
