@@ -113,6 +113,18 @@ fn a_rolling_friction_outside_zero_to_one_is_refused_with_its_key_and_value() {
 }
 
 #[test]
+fn an_unknown_material_name_is_refused_with_the_known_ones() {
+    let e = err(&GOOD.replace(
+        "[materials.particle_particle]",
+        "[materials]\nname = \"sand\"\n\n[materials.particle_particle]",
+    ));
+    assert_eq!(e.key, "materials.name", "{e}");
+    assert_eq!(e.line, Some(21), "{e}");
+    assert!(e.message.contains("unknown material \"sand\""), "{e}");
+    assert!(e.message.contains("\"paper_table1\", \"soybean\""), "{e}");
+}
+
+#[test]
 fn outlet_wider_than_silo_is_refused() {
     let e = err(&GOOD.replace("outlet_width_m = 0.06", "outlet_width_m = 0.5"));
     assert_eq!(e.key, "silo.outlet_width_m");

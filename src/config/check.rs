@@ -59,6 +59,8 @@ pub struct ContactReport {
 pub struct CheckReport {
     /// Scenario name.
     pub scenario: String,
+    /// The named material the laws start from, with its source ("" without one).
+    pub material: String,
     /// Integrator.
     pub integrator: Integrator,
     /// Time step (s).
@@ -196,6 +198,9 @@ pub fn check(scn: &Scenario) -> CheckReport {
         .try_fold(Real::INFINITY, |acc, s| s.map(|s| acc.min(s)));
     CheckReport {
         scenario: scn.name.clone(),
+        material: crate::config::materials::named(scn.material)
+            .map(|m| format!("{} ({})", m.name, m.source))
+            .unwrap_or_default(),
         integrator: scn.integrator,
         dt: scn.dt,
         masses: diam.iter().map(|&d| (d, body(d).0)).collect(),
@@ -218,6 +223,13 @@ impl fmt::Display for CheckReport {
             self.integrator.name(),
             self.dt
         )?;
+        if !self.material.is_empty() {
+            writeln!(
+                f,
+                "  material {}; the keys of [materials.particle_particle] / [materials.particle_wall] override it",
+                self.material
+            )?;
+        }
         for (d, m) in &self.masses {
             writeln!(f, "  particle {d:.4} m: mass {m:.4e} kg")?;
         }

@@ -2,6 +2,7 @@
 //! line with what to do.
 
 use super::errors::{line_of, ScenarioError};
+use super::materials::{self, ContactDefaults};
 use super::schema::{DampingSec, MaterialSec, Numbers};
 use crate::contact::{ContactLaw, Damping};
 use crate::math::{ang_from_slice, vector_from_slice, AngVector, Real, Vector, ANG_DIM, DIM};
@@ -82,9 +83,13 @@ impl Ctx<'_> {
         let Some(d) = d else {
             return Err(self.err(
                 key,
-                "is required: give exactly one of `eta_n_s_per_m` (absolute, N s/m), `gamma_per_s` \
-                 (mass-scaled, eta = gamma m*) or `restitution` (0 < e <= 1); Table 1's \"N/m\" needs \
-                 a reading, see README \"Damping\"",
+                format!(
+                    "is required: give exactly one of `eta_n_s_per_m` (absolute, N s/m), \
+                     `gamma_per_s` (mass-scaled, eta = gamma m*) or `restitution` (0 < e <= 1), \
+                     or name a material that has one (`[materials] name = ...`, one of {}); \
+                     Table 1's \"N/m\" needs a reading, see README \"Damping\"",
+                    materials::names()
+                ),
             ));
         };
         let n = d.eta_n_s_per_m.is_some() as u8
@@ -116,28 +121,31 @@ impl Ctx<'_> {
         Ok(Damping::Restitution(e))
     }
 
-    /// A contact law, Table 1's column `table` (kn N/m, ks N/m, mu) giving the defaults.
+    /// A contact law: the keys of `m`, each defaulting to the material's value in `base`.
     pub(crate) fn material(
         &self,
         key: &str,
         m: Option<MaterialSec>,
-        table: (Real, Real, Real),
+        base: &ContactDefaults,
     ) -> Result<ContactLaw, ScenarioError> {
         let m = m.unwrap_or_default();
         let kn = self.positive(
             &format!("{key}.kn_n_per_m"),
-            m.kn_n_per_m.unwrap_or(table.0),
+            m.kn_n_per_m.unwrap_or(base.kn),
         )?;
         let ks = self.non_negative(
             &format!("{key}.ks_n_per_m"),
-            m.ks_n_per_m.unwrap_or(table.1),
+            m.ks_n_per_m.unwrap_or(base.ks),
         )?;
-        let mu = self.non_negative(&format!("{key}.mu"), m.mu.unwrap_or(table.2))?;
+        let mu = self.non_negative(&format!("{key}.mu"), m.mu.unwrap_or(base.mu))?;
         let mu_r = self.rolling_friction(
             &format!("{key}.rolling_friction"),
-            m.rolling_friction.unwrap_or(0.0),
+            m.rolling_friction.unwrap_or(base.mu_r),
         )?;
-        let damping = self.damping(&format!("{key}.damping"), m.damping)?;
+        let damping = match (m.damping, base.damping) {
+            (None, Some(d)) => d,
+            (d, _) => self.damping(&format!("{key}.damping"), d)?,
+        };
         Ok(ContactLaw {
             kn,
             ks,

@@ -12,6 +12,7 @@
 pub mod check;
 pub mod errors;
 pub(crate) mod fields;
+pub mod materials;
 pub mod read;
 pub(crate) mod schema;
 pub mod silo;
@@ -105,6 +106,8 @@ pub struct Scenario {
     pub mass_model: MassModel,
     /// Lattice fill of the silo, if any.
     pub fill: Option<Fill>,
+    /// The named material the laws start from (`[materials] name`; "" for none).
+    pub material: &'static str,
     /// Particle-particle law.
     pub pp: ContactLaw,
     /// Particle-wall law.

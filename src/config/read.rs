@@ -3,14 +3,13 @@
 
 use super::errors::{key_at, ScenarioError};
 use super::fields::Ctx;
+use super::materials::{self, Material};
 use super::schema::{
     ArchSec, BodySec, DischargeSec, File, FillSec, ParticlesSec, PressureSec, SiloSec, TimeSec,
     ViewSec, WallSec,
 };
 use super::silo::{AngleFrom, Silo};
-use super::{
-    DischargeMode, Fill, FillMethod, PressureConfig, Scenario, SizeClass, TABLE1_PP, TABLE1_PW,
-};
+use super::{DischargeMode, Fill, FillMethod, PressureConfig, Scenario, SizeClass};
 use crate::engine::particles::{MassModel, ParticleInit};
 use crate::integrate::Integrator;
 use crate::math::{along_up, ang_zero, Real, Vector, DIM};
@@ -25,12 +24,13 @@ pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError
     dimension(&cx, file.dimension)?;
     let (dt, duration, integrator, dt_auto) = time(&cx, &file.time)?;
     let mats = file.materials.unwrap_or_default();
+    let material = material(&cx, mats.name.as_deref())?;
     let pp = cx.material(
         "materials.particle_particle",
         mats.particle_particle,
-        TABLE1_PP,
+        &material.pp,
     )?;
-    let pw = cx.material("materials.particle_wall", mats.particle_wall, TABLE1_PW)?;
+    let pw = cx.material("materials.particle_wall", mats.particle_wall, &material.pw)?;
     let (silo, removal_depth) = silo(&cx, file.silo.as_ref())?;
     let (density, mass_model, fill) = particles(&cx, file.particles, silo.as_ref())?;
     let walls = walls(&cx, &file.walls)?;
@@ -87,6 +87,7 @@ pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError
         density,
         mass_model,
         fill,
+        material: material.name,
         pp,
         pw,
         walls,
@@ -123,6 +124,26 @@ fn parse(src: &str) -> Result<File, ScenarioError> {
             line,
             message: msg,
         }
+    })
+}
+
+/// `[materials] name`: the named material whose values are the defaults of every contact key
+/// ([`materials`]), or Table 1's defaults without a name.
+fn material(cx: &Ctx, name: Option<&str>) -> Result<&'static Material, ScenarioError> {
+    let Some(name) = name else {
+        return Ok(&materials::UNNAMED);
+    };
+    materials::named(name).ok_or_else(|| {
+        cx.err(
+            "materials.name",
+            format!(
+                "unknown material \"{name}\": use one of {} (each gives both contact types' \
+                 stiffnesses, friction, rolling friction and damping; a key in \
+                 [materials.particle_particle] or [materials.particle_wall] overrides one), or \
+                 leave `name` out and give the keys",
+                materials::names()
+            ),
+        )
     })
 }
 

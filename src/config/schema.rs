@@ -150,6 +150,8 @@ pub(crate) struct FillSec {
 #[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct MaterialsSec {
+    /// A named material ([`super::materials`]) giving every key's default.
+    pub(crate) name: Option<String>,
     pub(crate) particle_particle: Option<MaterialSec>,
     pub(crate) particle_wall: Option<MaterialSec>,
 }
