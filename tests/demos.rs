@@ -1,7 +1,9 @@
 //! The demo scenes' claims, each asserted against its analytic value on the shipped file
-//! itself: `bounce.toml` and `bounce3d.toml` (rebound speed ratio e, heights falling by e^2) and `incline.toml`
-//! (rolling at 5/7 g sin(theta); a bean with backspin skids for the time Coulomb friction takes
-//! to bring its contact point to rest, then rolls).
+//! itself: `bounce.toml` and `bounce3d.toml` (rebound speed ratio e, heights falling by e^2),
+//! `incline.toml` (rolling at 5/7 g sin(theta); a bean with backspin skids for the time
+//! Coulomb friction takes to bring its contact point to rest, then rolls) and
+//! `soybean_incline.toml` (a bean rests below the rolling-friction angle, tan(theta) = mu_r,
+//! and rolls at 5/7 g (sin(theta) - mu_r cos(theta)) above it).
 
 extern crate siloflow2d as siloflow;
 
@@ -186,4 +188,66 @@ fn incline_rolls_at_five_sevenths_g_sin_theta_and_backspin_skids_then_rolls() {
         (a - a_roll).abs() < 0.01 * a_roll,
         "bean 2 rolls at {a}, 5/7 g sin = {a_roll}"
     );
+}
+
+#[test]
+fn soybean_incline_one_bean_stays_below_the_rolling_friction_angle_one_rolls_above() {
+    let (scn, mut sc) = scene("soybean_incline.toml");
+    let mu_r = scn.pw.mu_r;
+    assert_eq!(mu_r, 0.05, "the soybean material's rolling friction");
+    let g = -scn.gravity.y;
+    // Per bean: its slope's direction down, and (time, distance down it, speed down it, slip
+    // speed of the contact point).
+    let dirs: Vec<_> = sc.world.walls.list.iter().map(|w| w.direction()).collect();
+    let tan = |k: usize| -dirs[k].y / dirs[k].x;
+    assert!(tan(0) < mu_r && tan(1) > mu_r && tan(1) < 3.5 * scn.pw.mu);
+    // (Bean k is the file's k-th body; the slots follow the spatial sort.)
+    let slot = |p: &siloflow::engine::particles::Particles, k: usize| {
+        p.id.iter().position(|&id| id as usize == k).unwrap()
+    };
+    let x0: Vec<_> = (0..2)
+        .map(|k| sc.world.particles.pos[slot(&sc.world.particles, k)])
+        .collect();
+    let mut track: Vec<Vec<(Real, Real, Real, Real)>> = vec![Vec::new(); 2];
+    while sc.world.time < scn.duration {
+        sc.step();
+        let p = &sc.world.particles;
+        for (k, tr) in track.iter_mut().enumerate() {
+            let i = slot(p, k);
+            let u = p.vel[i].dot(&dirs[k]);
+            tr.push((
+                sc.world.time,
+                (p.pos[i] - x0[k]).dot(&dirs[k]),
+                u,
+                u + p.omega[i] * p.radius[i],
+            ));
+        }
+    }
+    // The bean below the angle stays where it was put, once its contact has settled.
+    let after = |k: usize, t0: Real| track[k].iter().filter(move |s| s.0 >= t0);
+    // (Its contact settles in its first few milliseconds, the rolling spring creeping at its cap
+    // while the normal force rings down; then it rocks in place.)
+    let settled = after(0, 0.05).next().unwrap().1;
+    let placed = track[0].iter().map(|s| s.1.abs()).fold(0.0, Real::max);
+    let rocked = after(0, 0.05)
+        .map(|s| (s.1 - settled).abs())
+        .fold(0.0, Real::max);
+    let fastest = after(0, 0.05).map(|s| s.2.abs()).fold(0.0, Real::max);
+    assert!(
+        placed < 2e-6 && rocked < 5e-7,
+        "the bean on the 2-degree slope moved {placed} m from where it was put, {rocked} m after 0.05 s"
+    );
+    assert!(fastest < 1e-3, "and moves at up to {fastest} m/s");
+    // The bean above it rolls, without slipping, at 5/7 g (sin - mu_r cos).
+    let (s, c) = (-dirs[1].y, dirs[1].x);
+    let a_roll = 5.0 / 7.0 * g * (s - mu_r * c);
+    let a = slope(&after(1, 0.05).map(|s| (s.0, s.2)).collect::<Vec<_>>());
+    assert!(
+        (a - a_roll).abs() < 0.02 * a_roll,
+        "the bean on the 4-degree slope rolls at {a} m/s^2, 5/7 g (sin - mu_r cos) = {a_roll}"
+    );
+    let worst_slip = after(1, 0.05).map(|s| s.3.abs()).fold(0.0, Real::max);
+    assert!(worst_slip < 1e-3, "it slips at {worst_slip} m/s");
+    // Without rolling friction it would roll at 5/7 g sin: the resistance is what holds the first.
+    assert!(a < 0.5 * 5.0 / 7.0 * g * s);
 }
