@@ -14,8 +14,11 @@ pub mod errors;
 pub(crate) mod fields;
 pub mod materials;
 pub mod read;
+mod read_silo;
 pub(crate) mod schema;
 pub mod silo;
+#[cfg(dim3)]
+pub mod silo3d;
 pub mod time_step;
 
 pub use errors::ScenarioError;
