@@ -23,7 +23,7 @@ use crate::math::{
 };
 
 /// Parameters of one contact type (Table 1: particle-particle or particle-wall column).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw {
     /// Normal spring stiffness k_n (N/m), eq. 6 / eq. 13.
     pub kn: Real,
@@ -42,6 +42,21 @@ pub struct ContactLaw {
 /// Whether `x` is zero (a law without rolling resistance is saved as before it existed).
 fn is_zero(x: &Real) -> bool {
     *x == 0.0
+}
+
+/// As derived, but `mu_r` only where it is not zero: a law without rolling resistance reads as
+/// before it existed, so the settled fills cached under its text (`scene::saved`) stay valid.
+impl std::fmt::Debug for ContactLaw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("ContactLaw");
+        d.field("kn", &self.kn)
+            .field("ks", &self.ks)
+            .field("mu", &self.mu);
+        if self.mu_r != 0.0 {
+            d.field("mu_r", &self.mu_r);
+        }
+        d.field("damping", &self.damping).finish()
+    }
 }
 
 impl ContactLaw {
