@@ -109,6 +109,9 @@ pub const PAIR_PARTS: usize = 8;
 /// for the lane kernel, see [`crate::pairs::grid`]'s near and far pairs; the results are the same for
 /// any value).
 ///
+/// A kernel is made with rolling resistance or without ([`named`]): one without ignores the
+/// law's `mu_r`, one with needs the outputs' rolling springs (checked).
+///
 /// # Safety
 /// Every slot in `first` and `second` must index the input arrays, and minus `slot0` the
 /// output sums; [`check_slots`] checks it (the world does at each rebuild).
@@ -339,7 +342,8 @@ unsafe fn lanes<L: Lane, const ROLL: bool>(
 /// alike, 64 slower).
 const RUN: usize = 16;
 
-/// The kernel on one lane (the scalar path, `SILOFLOW_SIMD=off` and CPUs without AVX2).
+/// The kernel on one lane (the scalar path, `SILOFLOW_SIMD=off` and CPUs without AVX2), for a
+/// law without rolling resistance (its `mu_r` is not read).
 ///
 /// # Safety
 /// See [`PairKernel`].
@@ -351,18 +355,13 @@ unsafe fn scalar(
     out: PairOutput,
     far_from: usize,
 ) {
-    if inp.law.has_rolling() {
-        return scalar_rolling(inp, a, b, e, out, far_from);
-    }
     lanes::<Real, false>(inp, a, b, e, out, far_from)
 }
 
-/// [`scalar`] with rolling resistance (its own function, so that the kernel without it is
-/// compiled as before).
+/// [`scalar`] with rolling resistance.
 ///
 /// # Safety
 /// See [`PairKernel`].
-#[inline(never)]
 unsafe fn scalar_rolling(
     inp: &PairInput,
     a: &[u32],
@@ -374,16 +373,13 @@ unsafe fn scalar_rolling(
     lanes::<Real, true>(inp, a, b, e, out, far_from)
 }
 
-/// The kernel on four AVX2 lanes.
+/// The kernel on four AVX2 lanes, for a law without rolling resistance.
 ///
 /// # Safety
 /// See [`PairKernel`]; the CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn avx2(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput, far: usize) {
-    if inp.law.has_rolling() {
-        return avx2_rolling(inp, a, b, e, out, far);
-    }
     lanes::<F64x4, false>(inp, a, b, e, out, far)
 }
 
@@ -393,7 +389,6 @@ unsafe fn avx2(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutpu
 /// See [`PairKernel`]; the CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[inline(never)]
 unsafe fn avx2_rolling(
     inp: &PairInput,
     a: &[u32],
@@ -405,23 +400,38 @@ unsafe fn avx2_rolling(
     lanes::<F64x4, true>(inp, a, b, e, out, far)
 }
 
-/// The kernel this CPU runs best (detected once), or the one `SILOFLOW_SIMD` names.
-pub(crate) fn for_this_cpu() -> PairKernel {
-    static K: std::sync::OnceLock<PairKernel> = std::sync::OnceLock::new();
-    *K.get_or_init(|| named(&std::env::var("SILOFLOW_SIMD").unwrap_or_default()))
+/// The kernel this CPU runs best (detected once), or the one `SILOFLOW_SIMD` names, for a law
+/// with rolling resistance (`rolling`: `ContactLaw::has_rolling`) or without. The choice is
+/// made here, once per pair loop, rather than in the kernel: the kernel without rolling
+/// resistance is then compiled exactly as one for a law that never had it.
+pub(crate) fn for_this_cpu(rolling: bool) -> PairKernel {
+    static K: std::sync::OnceLock<(PairKernel, PairKernel)> = std::sync::OnceLock::new();
+    let k = K.get_or_init(|| {
+        let name = std::env::var("SILOFLOW_SIMD").unwrap_or_default();
+        (named(&name, false), named(&name, true))
+    });
+    if rolling {
+        k.1
+    } else {
+        k.0
+    }
 }
 
 /// A kernel by name: "off" (one lane, the scalar path), "avx2" (four lanes), or anything else
-/// for the best this CPU has (AVX2, else one lane). A name the CPU cannot run falls back to
-/// "off".
-pub(crate) fn named(name: &str) -> PairKernel {
+/// for the best this CPU has (AVX2, else one lane), with rolling resistance or without. A name
+/// the CPU cannot run falls back to "off".
+pub(crate) fn named(name: &str, rolling: bool) -> PairKernel {
     #[cfg(target_arch = "x86_64")]
     if name != "off" && crate::math::avx2::available() {
         // SAFETY (when called): the CPU has AVX2.
-        return avx2;
+        return if rolling { avx2_rolling } else { avx2 };
     }
     let _ = name;
-    scalar
+    if rolling {
+        scalar_rolling
+    } else {
+        scalar
+    }
 }
 
 #[cfg(test)]
@@ -659,7 +669,7 @@ pub(crate) mod tests {
                 mu_r,
                 damping: Damping::Gamma(8250.0),
             };
-            let plain = run(named("off"), (p, nl), law, |len| len, true);
+            let plain = run(named("off", mu_r > 0.0), (p, nl), law, |len| len, true);
             let touching = plain.1.iter().filter(|f| **f != Vector::zeros()).count();
             // (The short list around the skipped block: a few touching pairs, checked below.)
             let short = nl.len() < 100;
@@ -710,12 +720,13 @@ pub(crate) mod tests {
             for name in ["avx2", "best"] {
                 for (f, far) in fars.iter().enumerate() {
                     assert!(
-                        run(named(name), (p, nl), law, *far, true) == plain,
+                        run(named(name, mu_r > 0.0), (p, nl), law, *far, true) == plain,
                         "kernel {name}, mu {mu}, mu_r {mu_r}, far start {f}"
                     );
                 }
                 // Without the kept forces: the same springs and sums.
-                let (spring, _, acc, roll) = run(named(name), (p, nl), law, |len| len / 3, false);
+                let (spring, _, acc, roll) =
+                    run(named(name, mu_r > 0.0), (p, nl), law, |len| len / 3, false);
                 assert!(
                     spring == plain.0 && acc == plain.2 && roll == plain.3,
                     "kernel {name}, mu {mu}, mu_r {mu_r}"

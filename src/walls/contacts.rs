@@ -71,12 +71,21 @@ impl WallView {
         if self.law.has_rolling() {
             self.run_rolling(r)
         } else {
-            self.run_with::<false>(r)
+            self.run_plain(r)
         }
     }
 
-    /// [`WallView::run`] with rolling resistance (its own function, so that the loop without
-    /// it is compiled as before).
+    /// [`WallView::run`] without rolling resistance (a function of its own, each of the two
+    /// loops compiled as if the other did not exist).
+    ///
+    /// # Safety
+    /// As [`WallView::run`].
+    #[inline(never)]
+    unsafe fn run_plain(&self, r: Range<usize>) {
+        self.run_with::<false>(r)
+    }
+
+    /// [`WallView::run`] with rolling resistance.
     ///
     /// # Safety
     /// As [`WallView::run`].
