@@ -29,6 +29,7 @@ fn law(wall: bool, damping: Damping) -> ContactLaw {
             kn: 5.6645e4,
             ks: 4.5314e4,
             mu: 0.35,
+            mu_r: 0.0,
             damping,
         }
     } else {
@@ -36,6 +37,7 @@ fn law(wall: bool, damping: Damping) -> ContactLaw {
             kn: 2.8322e4,
             ks: 2.5740e4,
             mu: 0.33,
+            mu_r: 0.0,
             damping,
         }
     }

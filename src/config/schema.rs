@@ -156,6 +156,8 @@ pub(crate) struct FillSec {
 #[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct MaterialsSec {
+    /// A named material ([`super::materials`]) giving every key's default.
+    pub(crate) name: Option<String>,
     pub(crate) particle_particle: Option<MaterialSec>,
     pub(crate) particle_wall: Option<MaterialSec>,
 }
@@ -166,6 +168,8 @@ pub(crate) struct MaterialSec {
     pub(crate) kn_n_per_m: Option<Real>,
     pub(crate) ks_n_per_m: Option<Real>,
     pub(crate) mu: Option<Real>,
+    /// Rolling friction coefficient mu_r (-), 0 (no rolling resistance) by default.
+    pub(crate) rolling_friction: Option<Real>,
     pub(crate) damping: Option<DampingSec>,
 }
 
