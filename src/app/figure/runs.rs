@@ -11,7 +11,7 @@
 
 use crate::config::{FillMethod, Scenario};
 use crate::io::snapshot::Message;
-use crate::scene::{self, fill_cache_path, RunOptions, StartFrom};
+use crate::scene::{self, fill_cache_path, RunOptions, StartFrom, STATE_FORMAT};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -31,7 +31,8 @@ static STOP: AtomicBool = AtomicBool::new(false);
 pub struct Run {
     /// Folder name under [`RUNS`]: the scenario's name, with `-quick` for a quick variant.
     pub key: String,
-    /// The scenario text (written beside the states as `scenario.toml`).
+    /// The scenario text (written beside the states as `scenario.toml`, under a line that
+    /// names the engine's version and state format).
     pub text: String,
     /// The scenario read from it.
     pub scn: Scenario,
@@ -179,10 +180,21 @@ impl Run {
             && self.pressure_path(t).is_file()
     }
 
-    /// Removes the kept runs when they were made from another scenario text.
+    /// What the kept `scenario.toml` holds: a line naming the engine's version and state
+    /// format, then the scenario text.
+    fn kept_text(&self) -> String {
+        format!(
+            "# Kept by siloflow {} ({STATE_FORMAT}) for `siloflow figure`.\n{}",
+            env!("CARGO_PKG_VERSION"),
+            self.text
+        )
+    }
+
+    /// Removes the kept runs when they were made from another scenario text, by another
+    /// version of the engine or in another state format.
     fn forget_if_stale(&self) {
         let file = self.dir().join("scenario.toml");
-        if std::fs::read_to_string(&file).is_ok_and(|t| t != self.text) {
+        if std::fs::read_to_string(&file).is_ok_and(|t| t != self.kept_text()) {
             eprintln!(
                 "siloflow: {} changed: its kept runs are dropped",
                 file.display()
@@ -277,7 +289,7 @@ fn minutes(s: f64) -> String {
 fn segment(run: &Run, from: Option<f64>, to: f64, threads: usize) -> Result<(), String> {
     let dir = run.dir();
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    std::fs::write(dir.join("scenario.toml"), &run.text)
+    std::fs::write(dir.join("scenario.toml"), run.kept_text())
         .map_err(|e| format!("cannot write {}: {e}", dir.display()))?;
     eprintln!(
         "siloflow: {}: {} to t = {to} s",
