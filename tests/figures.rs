@@ -5,7 +5,7 @@
 
 extern crate siloflow2d as siloflow;
 
-use siloflow::app::figure::{draw, parse_size, picture, render_state};
+use siloflow::app::figure::{draw, papers, parse_size, picture, render_state};
 use siloflow::io::colours::stratum_colour;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -245,4 +245,34 @@ fn an_unknown_figure_lists_the_known_ones() {
     for n in ["3:", "6:", "7:", "8:", "9:", "10:", "11:"] {
         assert!(stderr.contains(n), "{n} missing from: {stderr}");
     }
+}
+
+#[test]
+fn quick_figures_take_a_third_of_the_beans_and_the_papers_times_over_40() {
+    let beans = |quick| -> usize {
+        let r = papers::run_of("fill_q32_a45", quick).unwrap();
+        r.scn
+            .fill
+            .iter()
+            .flat_map(|f| &f.classes)
+            .map(|c| c.count)
+            .sum()
+    };
+    assert_eq!((beans(false), beans(true)), (7500, 2500));
+    let quick = papers::run_of("fill_q32_a45", true).unwrap();
+    assert_eq!(quick.key, "fill_q32_a45-quick");
+    assert_eq!(quick.scn.strata_fill_period_s, Some(5.0 / 40.0));
+    // Fig. 7 at the paper's 10, 19 and 22 s, or those / 40; every panel names the paper's time.
+    let times = |quick| -> Vec<f64> {
+        let f = papers::panel_figure(7, quick).unwrap();
+        f.panels.iter().map(|p| p.t).collect()
+    };
+    assert_eq!(times(false), [10.0, 19.0, 22.0]);
+    assert_eq!(times(true), [0.25, 0.475, 0.55]);
+    let f = papers::panel_figure(7, true).unwrap();
+    assert!(f.title.contains("quick"), "{}", f.title);
+    assert_eq!(
+        papers::panel_caption(&f.panels[1], 0.475),
+        "(b) t = 0.475 s (paper: 19 s)"
+    );
 }
