@@ -249,12 +249,21 @@ pub fn ensure(jobs: &[(&Run, Vec<f64>)], threads: usize) -> Result<f64, String> 
         return Ok(0.0);
     }
     let mut left: f64 = todo.iter().map(|(r, a, b)| r.cost(*a, *b)).sum();
+    let varied = todo
+        .iter()
+        .any(|(r, _, _)| r.scn.discharge == crate::config::DischargeMode::Varied);
     eprintln!(
-        "siloflow: {} run segment(s) to simulate, {:.2e} particle-steps: about {} at a \
-         conservative {RATE:.0e} particle-steps/s (an upper bound: discharged beans cost nothing)",
+        "siloflow: {} run segment(s) to simulate, {:.2e} particle-steps: at most about {} at a \
+         conservative {RATE:.0e} particle-steps/s{}",
         todo.len(),
         left,
-        minutes(left / RATE)
+        minutes(left / RATE),
+        if varied {
+            " (a varied discharge counts all its beans to the end, and stops when the silo is \
+             empty: often much sooner)"
+        } else {
+            ""
+        }
     );
     let start = Instant::now();
     for (i, (run, from, to)) in todo.iter().enumerate() {
