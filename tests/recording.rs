@@ -445,3 +445,74 @@ fn connect_streams_to_a_live_rerun_what_the_file_holds() {
     );
     assert_eq!(streamed["last_points"], file["last_points"]);
 }
+
+/// The teaching scene's default layout: the force-network, outlet close-up and overlap views
+/// exist, the close-up's visual bounds frame the outlet (3 widths either side, 0.75 below to 3.5
+/// above), the time follows the newest data, and the recording carries what those views draw:
+/// contact lines with the largest force, resting beans, the arch, and a marker where it formed.
+#[test]
+fn teaching_views_frame_the_outlet_and_mark_the_arch() {
+    if !python_rerun() {
+        return;
+    }
+    let dir = scratch("views");
+    let rrd = dir.join("teach.rrd");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/clog_teaching.toml");
+    // The arch forms at 0.45 s and is confirmed after 1 s without discharge.
+    let st = Command::new(bin())
+        .args(["run", scene, "--threads", "1", "--duration", "1.6", "--out"])
+        .arg(&rrd)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    verify(&rrd);
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_views.py");
+    let out = Command::new("python3")
+        .arg(script)
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "read_views.py failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let views = v["views"].as_array().unwrap();
+    let named = |p: &str| {
+        views
+            .iter()
+            .find(|w| w["name"].as_str().is_some_and(|n| n.starts_with(p)))
+            .unwrap_or_else(|| panic!("no view named {p}...: {views:?}"))
+    };
+    named("force network");
+    named("overlaps");
+    let close = named("outlet close-up");
+    let (w, cx) = (0.026, 0.06); // outlet width and centre of the 0.12 m silo (m)
+    let x = close["bounds"]["x_range"].as_array().unwrap();
+    let y = close["bounds"]["y_range"].as_array().unwrap();
+    let f = |a: &serde_json::Value| a.as_f64().unwrap();
+    assert!((0.5 * (f(&x[0]) + f(&x[1])) - cx).abs() < 1e-6, "{x:?}");
+    assert!((f(&x[1]) - f(&x[0]) - 6.0 * w).abs() < 1e-6, "{x:?}");
+    assert!((f(&y[1]) - f(&y[0]) - 4.25 * w).abs() < 1e-6, "{y:?}");
+    let s = summary(&rrd);
+    let arch = &s["arch_events"][0];
+    assert!(arch["t_formed"].as_f64().unwrap() < 1.0, "{s}");
+    let n_arch = arch["n_particles"].as_u64().unwrap();
+    assert!(n_arch >= 3, "{arch}");
+    let e = &v["entities"];
+    for ent in [
+        "/silo/contacts",
+        "/silo/outlet/resting",
+        "/silo/arch/particles",
+        "/plots/max_contact_force",
+    ] {
+        assert!(e[ent].as_u64().unwrap_or(0) > 0, "{ent} missing: {e}");
+    }
+    // One static style row and one marker at the formation.
+    assert_eq!(e["/plots/discharged/arch_formed"].as_u64(), Some(2), "{e}");
+    assert_eq!(e["/plots/discharged/arch_broken"].as_u64(), Some(1), "{e}");
+    let tp = &v["panels"]["time_panel"];
+    assert_eq!(tp["play_state"][0].as_u64(), Some(3), "time follows: {tp}"); // Following
+    assert_eq!(tp["timeline"][0].as_str(), Some("sim_time"), "{tp}");
+}

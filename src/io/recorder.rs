@@ -5,7 +5,9 @@
 //! dropped), and logs: the walls as static line strips (the gate on the timeline, cleared when
 //! it opens), the particles as 2-D points with radii and colours by size on the `sim_time`
 //! timeline, scalar plots (kinetic energy, particle count, discharged count, largest
-//! overlap/radius) and text events. A default blueprint puts the silo beside the plots.
+//! overlap/radius, largest contact force) and text events, with markers where an arch formed or
+//! broke. The default layout ([`crate::io::blueprint`]) puts the silo beside its close-up,
+//! force-network and overlap views where the scene asks for them, and the plots.
 //!
 //! A 2-D scene is logged as 2-D archetypes. Rerun's 2-D view draws y downwards, so everything
 //! under `silo/` is then logged as (x, -y): the silo appears upright, and a reader of the
@@ -13,12 +15,10 @@
 //! archetypes in its own coordinates (z up) and shown in a 3-D view. The stream is flushed and dropped when the channel closes, on every exit
 //! path (normal end, guard stop, Ctrl-C), which writes the `.rrd` footer.
 
+use crate::io::blueprint::{DRAW_BEANS, DRAW_CONTACTS, DRAW_MARKS, DRAW_RESTING, RING_M};
 use crate::io::colours::bean_colour;
 use crate::io::snapshot::{Frame, Message, SceneInfo};
 use crossbeam_channel::Receiver;
-use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial2DView, Spatial3DView, TimeSeriesView, Vertical,
-};
 use std::path::PathBuf;
 
 /// Where the recording goes.
@@ -37,52 +37,6 @@ pub enum Target {
 pub struct RecorderReport {
     /// Frames logged.
     pub frames: u64,
-}
-
-/// The default layout: the silo, given half the window so the beans can be seen, beside the
-/// run's plots (the arch plot where an outlet is watched) and, when measured, one
-/// wall-pressure plot per wall (a series per segment).
-fn blueprint(scene: &SceneInfo) -> Blueprint {
-    let silo = if scene.dimension == 3 {
-        Spatial3DView::new("silo").with_origin("silo").into()
-    } else {
-        Spatial2DView::new("silo").with_origin("silo").into()
-    };
-    let mut plots = vec![
-        TimeSeriesView::new("discharged")
-            .with_origin("plots/discharged")
-            .into(),
-        TimeSeriesView::new("particles")
-            .with_origin("plots/particles")
-            .into(),
-        TimeSeriesView::new("kinetic energy (J)")
-            .with_origin("plots/kinetic_energy")
-            .into(),
-        TimeSeriesView::new("max overlap / radius")
-            .with_origin("plots/max_overlap_ratio")
-            .into(),
-    ];
-    if scene.arch {
-        plots.push(
-            TimeSeriesView::new("arch over the outlet (1 = arched)")
-                .with_origin("plots/arch_state")
-                .into(),
-        );
-    }
-    let mut cols = vec![silo, Vertical::new(plots).into()];
-    let mut shares = vec![2.0, 1.0];
-    if !scene.pressure_walls.is_empty() {
-        shares.push(1.0);
-        cols.push(
-            Vertical::new(scene.pressure_walls.iter().map(|w| {
-                TimeSeriesView::new(format!("{w}: normal pressure (Pa) per segment"))
-                    .with_origin(format!("pressure/{w}/normal"))
-                    .into()
-            }))
-            .into(),
-        );
-    }
-    Blueprint::new(Horizontal::new(cols).with_column_shares(shares))
 }
 
 /// Sets the `sim_time` timeline; negative times (the settling before the gate opens) are kept,
@@ -108,17 +62,21 @@ struct Logger {
     arch_drawn: bool,
     marks_drawn: bool,
     pressure_named: bool,
+    /// Whether the outlet close-up is drawn (its resting beans are logged).
+    outlet: bool,
     scene: Option<SceneInfo>,
 }
 
 impl Logger {
     /// Points at `pts` (m) with radii (m) and colours, as 2-D or 3-D points.
+    /// `order` is the 2-D draw order (higher is drawn above).
     fn points(
         &self,
         path: &str,
         pts: &[[f32; 3]],
         radii: impl IntoIterator<Item = f32>,
         colours: impl IntoIterator<Item = [u8; 4]>,
+        order: f32,
     ) -> rerun::RecordingStreamResult<()> {
         let radii: Vec<f32> = radii.into_iter().collect();
         let colours: Vec<[u8; 4]> = colours.into_iter().collect();
@@ -128,8 +86,8 @@ impl Logger {
                 .log(path, &p.with_radii(radii).with_colors(colours))
         } else {
             let p = rerun::Points2D::new(pts.iter().map(|&p| flip(p)));
-            self.rec
-                .log(path, &p.with_radii(radii).with_colors(colours))
+            let p = p.with_radii(radii).with_colors(colours);
+            self.rec.log(path, &p.with_draw_order(order))
         }
     }
 
@@ -142,6 +100,7 @@ impl Logger {
         radii: impl IntoIterator<Item = f32>,
         colours: impl IntoIterator<Item = [u8; 4]>,
         static_: bool,
+        order: f32,
     ) -> rerun::RecordingStreamResult<()> {
         let radii: Vec<f32> = radii.into_iter().collect();
         let colours: Vec<[u8; 4]> = colours.into_iter().collect();
@@ -161,7 +120,10 @@ impl Logger {
                     .iter()
                     .map(|s| s.iter().map(|&p| flip(p)).collect::<Vec<_>>()),
             );
-            log(&s.with_radii(radii).with_colors(colours))
+            log(&s
+                .with_radii(radii)
+                .with_colors(colours)
+                .with_draw_order(order))
         }
     }
 
@@ -173,7 +135,14 @@ impl Logger {
             .filter(|w| w.name != "gate")
             .map(|w| w.points.clone())
             .collect();
-        self.strips("silo/walls", &fixed, [0.0015], [[40, 40, 40, 255]], true)?;
+        self.strips(
+            "silo/walls",
+            &fixed,
+            [0.0015],
+            [[40, 40, 40, 255]],
+            true,
+            DRAW_CONTACTS,
+        )?;
         self.gate = s.walls.iter().position(|w| w.name == "gate");
         let text = format!(
             "# {}\n\n{}\n\nSize classes: {}\n\n{}",
@@ -191,15 +160,50 @@ impl Logger {
                 "Coordinates under `silo/` are (x, -y) in metres so the silo shows upright in the 2-D view (y down)."
             }
         );
+        let mut text = text;
+        if s.force_network {
+            text.push_str(
+                "\n\nForce network (`silo/contacts`): a line between the centres of each pair in \
+                 contact; its width (0.3 to 1.5 mm) and colour (blue to red) are linear in F_n / \
+                 F_max, where F_max is that frame's largest normal force, plotted in newtons as \
+                 `plots/max_contact_force`.",
+            );
+        }
+        if let Some(o) = s.outlet.filter(|_| s.dimension == 2) {
+            text.push_str(&format!(
+                "\n\nOutlet close-up: {:.3} m wide; beans slower than {} m/s ringed blue \
+                 (`silo/outlet/resting`), the arch chain red.",
+                o.width, o.rest_speed_m_s
+            ));
+        }
         self.rec
             .log_static("description", &rerun::TextDocument::from_markdown(text))?;
-        blueprint(&s).send(
-            &self.rec,
-            rerun::blueprint::BlueprintActivation {
-                make_active: true,
-                make_default: true,
-            },
-        )?;
+        crate::io::blueprint::send(&self.rec, &s)?;
+        self.outlet = s.outlet.is_some() && s.dimension == 2;
+        if s.arch {
+            // Arch markers on the discharged count: x where one formed, o where one broke.
+            for (kind, shape, colour) in [
+                (
+                    "formed",
+                    rerun::components::MarkerShape::Cross,
+                    [220, 30, 30, 255],
+                ),
+                (
+                    "broken",
+                    rerun::components::MarkerShape::Circle,
+                    [30, 160, 60, 255],
+                ),
+            ] {
+                self.rec.log_static(
+                    format!("plots/discharged/arch_{kind}"),
+                    &rerun::SeriesPoints::new()
+                        .with_markers([shape])
+                        .with_colors([colour])
+                        .with_marker_sizes([6.0])
+                        .with_names([format!("arch {kind}")]),
+                )?;
+            }
+        }
         self.scene = Some(s);
         Ok(())
     }
@@ -211,7 +215,14 @@ impl Logger {
             if active != self.gate_drawn || f.step == 0 {
                 if active {
                     let w = [scene.walls[g].points.clone()];
-                    self.strips("silo/gate", &w, [0.0015], [[200, 40, 40, 255]], false)?;
+                    self.strips(
+                        "silo/gate",
+                        &w,
+                        [0.0015],
+                        [[200, 40, 40, 255]],
+                        false,
+                        DRAW_CONTACTS,
+                    )?;
                 } else {
                     self.rec.log("silo/gate", &rerun::Clear::flat())?;
                 }
@@ -224,7 +235,8 @@ impl Logger {
             .zip(&f.stratum)
             .map(|(&c, &s)| bean_colour(c, s))
             .collect();
-        self.points("silo/particles", &f.pos, f.radius.iter().copied(), colours)?;
+        let radii = f.radius.iter().copied();
+        self.points("silo/particles", &f.pos, radii, colours, DRAW_BEANS)?;
         self.rec.log(
             "plots/kinetic_energy",
             &rerun::Scalars::single(f.kinetic_energy),
@@ -250,9 +262,23 @@ impl Logger {
             } else {
                 let radii = f.arch_radii.iter().map(|r| r * 1.1);
                 let red = std::iter::repeat_n([220, 30, 30, 255], f.arch_points.len());
-                self.points("silo/arch/particles", &f.arch_points, radii, red)?;
+                self.points(
+                    "silo/arch/particles",
+                    &f.arch_points,
+                    radii,
+                    red,
+                    DRAW_MARKS,
+                )?;
                 let chain = [f.arch_points.clone()];
-                self.strips("silo/arch/chain", &chain, [0.0008], [[255; 4]], false)?;
+                let white = [[255; 4]];
+                self.strips(
+                    "silo/arch/chain",
+                    &chain,
+                    [0.0008],
+                    white,
+                    false,
+                    DRAW_MARKS,
+                )?;
                 self.arch_drawn = true;
             }
         }
@@ -277,13 +303,35 @@ impl Logger {
                 .map(|&c| 0.0003 + 0.0012 * (c / fmax).clamp(0.0, 1.0))
                 .collect();
             let segs: Vec<Vec<[f32; 3]>> = f.contacts.iter().map(|s| s.to_vec()).collect();
-            self.strips("silo/contacts", &segs, radii, colours, false)?;
+            self.strips("silo/contacts", &segs, radii, colours, false, DRAW_CONTACTS)?;
+            self.rec.log(
+                "plots/max_contact_force",
+                &rerun::Scalars::single(fmax as f64),
+            )?;
+        }
+        if self.outlet {
+            let n = f.resting_points.len();
+            let blue = std::iter::repeat_n([30, 90, 230, 255], n);
+            let radii = f.resting_radii.iter().map(|r| r + RING_M);
+            self.points(
+                "silo/outlet/resting",
+                &f.resting_points,
+                radii,
+                blue,
+                DRAW_RESTING,
+            )?;
         }
         if !f.overlap_marks.is_empty() || self.marks_drawn {
             let n = f.overlap_marks.len();
             let magenta = std::iter::repeat_n([255, 0, 255, 255], n);
             let radii = std::iter::repeat_n(0.0015, n);
-            self.points("silo/overlaps", &f.overlap_marks, radii, magenta)?;
+            self.points(
+                "silo/overlaps",
+                &f.overlap_marks,
+                radii,
+                magenta,
+                DRAW_MARKS,
+            )?;
             self.marks_drawn = !f.overlap_marks.is_empty();
         }
         Ok(())
@@ -372,6 +420,7 @@ pub fn spawn(
                 arch_drawn: false,
                 marks_drawn: false,
                 pressure_named: false,
+                outlet: false,
                 scene: None,
             };
             let mut report = RecorderReport::default();
@@ -387,6 +436,18 @@ pub fn spawn(
                         lg.frame(f)
                     }
                     Message::Pressure { t, walls } => lg.pressure(t, walls),
+                    Message::Arch {
+                        t,
+                        formed,
+                        discharged,
+                    } => {
+                        set_sim_time(&lg.rec, t);
+                        let kind = if formed { "formed" } else { "broken" };
+                        lg.rec.log(
+                            format!("plots/discharged/arch_{kind}"),
+                            &rerun::Scalars::single(discharged as f64),
+                        )
+                    }
                     Message::Event { t, text, level } => {
                         set_sim_time(&lg.rec, t);
                         lg.rec

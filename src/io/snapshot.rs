@@ -32,6 +32,43 @@ pub struct SceneInfo {
     pub strata: bool,
     /// Whether an arch detector watches an outlet (the arch plot and marks).
     pub arch: bool,
+    /// The outlet watched for arches, for the close-up view (2-D scenes with a detector).
+    pub outlet: Option<OutletView>,
+    /// Whether frames carry the contact force network (the force-network view).
+    pub force_network: bool,
+    /// Overlap / smaller radius above which contacts are marked (the overlap view), if set.
+    pub overlap_mark_ratio: Option<f32>,
+}
+
+/// The outlet as the close-up view frames it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutletView {
+    /// Centre of the outlet (m), in 3-D coordinates (z = 0 in 2-D).
+    pub centre: [f32; 3],
+    /// Outlet width (m).
+    pub width: f32,
+    /// Speed below which a bean near the outlet is drawn as resting (m/s).
+    pub rest_speed_m_s: f32,
+}
+
+impl OutletView {
+    /// The close-up region in simulation coordinates (m): `[x_min, x_max, y_min, y_max]`, 3
+    /// outlet widths either side of the centre, from 0.75 widths below the outlet to 3.5 above.
+    pub fn region(&self) -> [f32; 4] {
+        let (c, w) = (self.centre, self.width);
+        [
+            c[0] - 3.0 * w,
+            c[0] + 3.0 * w,
+            c[1] - 0.75 * w,
+            c[1] + 3.5 * w,
+        ]
+    }
+
+    /// Whether a centre (m) lies in [`OutletView::region`].
+    pub fn contains(&self, p: [f32; 3]) -> bool {
+        let [x0, x1, y0, y1] = self.region();
+        (x0..=x1).contains(&p[0]) && (y0..=y1).contains(&p[1])
+    }
 }
 
 /// One output frame of the simulation.
@@ -73,6 +110,10 @@ pub struct Frame {
     pub contact_force: Vec<f32>,
     /// Midpoints of contacts whose overlap passes the mark threshold (m).
     pub overlap_marks: Vec<[f32; 3]>,
+    /// Centres (m) of the beans in the outlet close-up slower than its rest speed.
+    pub resting_points: Vec<[f32; 3]>,
+    /// Their radii (m).
+    pub resting_radii: Vec<f32>,
 }
 
 /// A message to the recorder.
@@ -88,6 +129,16 @@ pub enum Message {
         t: f64,
         /// Per measured wall.
         walls: Vec<crate::measure::pressure::WallPressureFrame>,
+    },
+    /// An arch formed (flow stopped at `t`) or collapsed (at `t`), with the discharged count
+    /// then: a marker on the plots.
+    Arch {
+        /// Time of formation or collapse (s).
+        t: f64,
+        /// True when formed, false when broken.
+        formed: bool,
+        /// Beans discharged by then.
+        discharged: usize,
     },
     /// A text event at simulated time `t` (s).
     Event {

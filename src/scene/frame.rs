@@ -1,7 +1,7 @@
 //! The snapshot of a scene sent to the recorder at each output frame.
 
-use crate::io::snapshot::Frame;
-use crate::math::{project, Real};
+use crate::io::snapshot::{Frame, OutletView};
+use crate::math::{project, Real, DIM};
 
 use super::Scene;
 
@@ -33,6 +33,17 @@ pub fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
             }
         }
     }
+    let (mut resting_points, mut resting_radii) = (Vec::new(), Vec::new());
+    if let Some(o) = outlet_view(sc) {
+        let slow2 = (o.rest_speed_m_s as Real).powi(2);
+        for (i, x) in p.pos.iter().enumerate() {
+            let c = project(x);
+            if o.contains(c) && p.vel[i].norm_squared() < slow2 {
+                resting_points.push(c);
+                resting_radii.push(p.radius[i] as f32);
+            }
+        }
+    }
     let chain = sc.arch.as_ref().and_then(|a| a.chain());
     let (arch_points, arch_radii) = match chain {
         Some(c) => (
@@ -54,6 +65,8 @@ pub fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
         contacts,
         contact_force,
         overlap_marks,
+        resting_points,
+        resting_radii,
         t: w.time,
         step: w.steps,
         ids: p.id.clone(),
@@ -67,4 +80,15 @@ pub fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
         max_overlap_ratio,
         wall_active: w.walls.list.iter().map(|w| w.active).collect(),
     }
+}
+
+/// The outlet close-up of a 2-D scene whose outlet an arch detector watches.
+pub fn outlet_view(sc: &Scene) -> Option<OutletView> {
+    let a = sc.arch.as_ref().filter(|_| DIM == 2)?;
+    let c = project(&((a.outlet.left + a.outlet.right) * 0.5));
+    Some(OutletView {
+        centre: c,
+        width: a.outlet.width() as f32,
+        rest_speed_m_s: a.settings.rest_speed_m_s as f32,
+    })
 }

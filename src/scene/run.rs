@@ -195,6 +195,9 @@ fn scene_info(scene: &Scene, scn: &Scenario) -> SceneInfo {
         pressure_segments: scene.pressure.as_ref().map_or(0, |p| p.segments),
         strata: scn.strata_layer_m.is_some() || scn.strata_fill_period_s.is_some(),
         arch: scene.arch.is_some(),
+        outlet: super::frame::outlet_view(scene),
+        force_network: scn.force_network,
+        overlap_mark_ratio: scn.overlap_mark_ratio.map(|r| r as f32),
     }
 }
 
@@ -391,7 +394,22 @@ impl<'a> Loop<'a> {
         let Some(a) = scene.arch.as_mut() else {
             return;
         };
-        let text = match a.update(&scene.world.particles, t, n) {
+        let change = a.update(&scene.world.particles, t, n);
+        if let Some(e) = a.events.last() {
+            let (t, formed) = match change {
+                ArchChange::Formed => (e.t_formed, true),
+                ArchChange::Broken => (e.t_broken.unwrap_or(t), false),
+                ArchChange::None => (t, false),
+            };
+            if change != ArchChange::None {
+                let _ = self.tx.send(Message::Arch {
+                    t,
+                    formed,
+                    discharged: n,
+                });
+            }
+        }
+        let text = match change {
             ArchChange::Formed => {
                 let e = a.events.last().unwrap();
                 format!(
