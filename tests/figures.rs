@@ -238,11 +238,11 @@ fn bad_inputs_are_refused_naming_the_file_and_the_fix() {
 
 #[test]
 fn an_unknown_figure_lists_the_known_ones() {
-    let out = bin().args(["figure", "5"]).output().unwrap();
+    let out = bin().args(["figure", "12"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("no figure \"5\""), "{stderr}");
-    for n in ["3:", "6:", "7:", "8:", "9:", "10:", "11:"] {
+    assert!(stderr.contains("no figure \"12\""), "{stderr}");
+    for n in ["3:", "4:", "5:", "6:", "7:", "8:", "9:", "10:", "11:"] {
         assert!(stderr.contains(n), "{n} missing from: {stderr}");
     }
 }

@@ -43,7 +43,7 @@ pub struct RenderArgs {
 /// `siloflow figure`: one of the paper's figures as a PNG.
 #[derive(clap::Args, Debug)]
 pub struct FigureArgs {
-    /// The paper's figure number (3, 6, 7, 8, 9, 10, 11).
+    /// The paper's figure number (3 to 11).
     pub n: String,
     /// Folder for the PNG (`figN.png`, or `figN_quick.png` with --quick).
     #[arg(long, default_value = "docs/figures")]
@@ -219,7 +219,8 @@ fn make(n: u32, quick: bool, threads: usize, out: &Path) -> Result<(usize, f64, 
         return Ok((bytes, sim_s, t0.elapsed().as_secs_f64()));
     }
     let fig = match n {
-        9 | 10 => pressure::series_figure(n, quick, threads)?,
+        4 | 9 | 10 => pressure::series_figure(n, quick, threads)?,
+        5 => pressure::fill_profile_figure(quick, threads)?,
         _ => pressure::profile_figure(quick, threads)?,
     };
     let t0 = Instant::now();

@@ -2,8 +2,8 @@
 //!
 //! Particle panels (Fig. 3, 6, 7, 8) are states of the studies' scenarios at the paper's times
 //! (its captions: Fig. 3 at 30, 70 and 110 s of filling, Fig. 7 at 10, 19 and 22 s, Fig. 8 at
-//! 42, 47 and 52 s of discharge; Fig. 6 gives no time, so we show 3 s). Plots (Fig. 9, 10,
-//! 11) are the runs' wall pressures. `--quick` runs each scenario with a third of its beans
+//! 42, 47 and 52 s of discharge; Fig. 6 gives no time, so we show 3 s). Plots (Fig. 4, 5 of
+//! the filling to 110 s; 9, 10, 11 of the discharges) are the runs' wall pressures. `--quick` runs each scenario with a third of its beans
 //! (2,500), settles a lattice fill for 0.5 s instead of 1 s, and takes the paper's times
 //! divided by 40 (the insertion-time strata of a filling too), so a figure takes a minute or
 //! two on 2 cores instead of an hour; every title says so.
@@ -13,7 +13,7 @@ use crate::app::sweep::expand::place;
 use toml_edit::{DocumentMut, Value};
 
 /// The studies' scenario files the figures use, embedded so `figure` runs anywhere.
-const SCENARIOS: [(&str, &str); 10] = [
+const SCENARIOS: [(&str, &str); 14] = [
     (
         "fill_q32_a45",
         include_str!("../../../scenarios/fill_q32_a45.toml"),
@@ -21,6 +21,22 @@ const SCENARIOS: [(&str, &str); 10] = [
     (
         "fill_q172_a45",
         include_str!("../../../scenarios/fill_q172_a45.toml"),
+    ),
+    (
+        "fill_q32_a15",
+        include_str!("../../../scenarios/fill_q32_a15.toml"),
+    ),
+    (
+        "fill_q32_a60",
+        include_str!("../../../scenarios/fill_q32_a60.toml"),
+    ),
+    (
+        "fill_q172_a15",
+        include_str!("../../../scenarios/fill_q172_a15.toml"),
+    ),
+    (
+        "fill_q172_a60",
+        include_str!("../../../scenarios/fill_q172_a60.toml"),
     ),
     (
         "discharge_varied_a15",
@@ -57,10 +73,18 @@ const SCENARIOS: [(&str, &str); 10] = [
 ];
 
 /// The figures `siloflow figure N` makes, with what each shows.
-pub const KNOWN: [(u32, &str); 7] = [
+pub const KNOWN: [(u32, &str); 9] = [
     (
         3,
         "filling patterns at 32 and 172 ml/s, 45-degree hopper, at 30, 70 and 110 s",
+    ),
+    (
+        4,
+        "normal pressure against time on hopper segments while filling, 32 and 172 ml/s, 45 degrees",
+    ),
+    (
+        5,
+        "mean normal pressure along the hopper wall while filling: 15/45/60 degrees at 32 and 172 ml/s",
     ),
     (6, "varied discharge at 15, 30, 45 and 60 degrees (strata)"),
     (

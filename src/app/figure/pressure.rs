@@ -1,14 +1,15 @@
-//! The paper's pressure figures from the runs: Fig. 9 and 10, the normal pressure against time
-//! on some hopper-wall segments (varied and constant discharge, 30 degrees); Fig. 11, the mean
-//! normal pressure along the hopper wall, C to D of Fig. 2 ((a) varied discharge at 30, 45 and
-//! 60 degrees, (b) varied against constant at 45 degrees).
+//! The paper's pressure figures from the runs: Fig. 4, 9 and 10, the normal pressure against
+//! time on some hopper-wall segments (filling at 32 and 172 ml/s, 45 degrees; varied and
+//! constant discharge, 30 degrees); Fig. 5 and 11, the mean normal pressure along the hopper
+//! wall, C to D of Fig. 2 (Fig. 5: filling at 15, 45 and 60 degrees, (a) 32 and (b) 172 ml/s;
+//! Fig. 11: (a) varied discharge at 30, 45 and 60 degrees, (b) varied against constant at 45).
 //!
 //! The series come from the runs' pressure frames (each the mean over one output frame, 0.1 s),
 //! the means from the runs' summaries (`wall_segments`: the mean over the `[pressure]` window,
 //! here the whole run); for Fig. 11 a full-size `recordings/NAME.summary.json` from
 //! `siloflow run` is used where one exists.
 
-use super::papers::run_of;
+use super::papers::{run_of, QUICK_TIME_DIVISOR};
 use super::plot::{Chart, Series};
 use super::runs::{self, Run};
 use std::path::Path;
@@ -43,17 +44,27 @@ fn mode(quick: bool) -> &'static str {
     }
 }
 
-/// Fig. 9 (`varied`) or 10: the normal pressure against time on segments 1, 4, 7 and 10 of
-/// the left hopper wall (counted from the outlet), 30 degrees.
-pub fn series_figure(n: u32, quick: bool, threads: usize) -> Result<PlotFigure, String> {
-    let (scenario, what) = if n == 9 {
-        ("discharge_varied_a30", "varied")
+/// How far the filling runs go: the paper's last filling time, 110 s (Fig. 3), or 110 s / 40
+/// quick (the time the quick Fig. 3 keeps).
+fn fill_end_time(quick: bool) -> f64 {
+    if quick {
+        110.0 / QUICK_TIME_DIVISOR
     } else {
-        ("discharge_constant_a30", "constant")
-    };
-    let run = run_of(scenario, quick)?;
-    let t = end_time(quick);
-    let sim_s = runs::ensure(&[(&run, vec![t])], threads)?;
+        110.0
+    }
+}
+
+fn fill_mode(quick: bool) -> String {
+    if quick {
+        format!(" [quick: 2,500 beans, first {:.2} s]", fill_end_time(true))
+    } else {
+        String::new()
+    }
+}
+
+/// One chart of the normal pressure against time on segments 1, 4, 7 and 10 of the left
+/// hopper wall (counted from the outlet), from t = 0 (not the settling) to `t` (s).
+fn series_chart(run: &Run, t: f64, caption: &str) -> Result<Chart, String> {
     let pts = run.pressure(t)?;
     let segments = run.scn.pressure.as_ref().map_or(10, |p| p.segments);
     let series = [0, 3, 6, 9]
@@ -65,28 +76,97 @@ pub fn series_figure(n: u32, quick: bool, threads: usize) -> Result<PlotFigure, 
             colour: i,
             points: pts
                 .iter()
-                // The discharge: from the gate's opening at t = 0 (not the settling).
                 .filter(|p| p.wall == "left_hopper" && p.t >= 0.0)
                 .filter_map(|p| p.normal_pa.get(k).map(|&v| (p.t, v as f64 / 1000.0)))
                 .collect(),
         })
         .collect();
+    Ok(Chart {
+        caption: format!(
+            "{caption}segments of {segments} from the outlet, means over 0.1 s ({} thickness)",
+            thickness(run)
+        ),
+        x_desc: "t (s)".into(),
+        y_desc: "normal pressure (kPa)".into(),
+        series,
+    })
+}
+
+/// Fig. 9 (`varied`) or 10 (`constant`): the discharges at 30 degrees; Fig. 4: the fillings
+/// at 32 and 172 ml/s, 45 degrees, side by side.
+pub fn series_figure(n: u32, quick: bool, threads: usize) -> Result<PlotFigure, String> {
+    if n == 4 {
+        let t = fill_end_time(quick);
+        let runs = [run_of("fill_q32_a45", quick)?, run_of("fill_q172_a45", quick)?];
+        let sim_s = runs::ensure(&[(&runs[0], vec![t]), (&runs[1], vec![t])], threads)?;
+        return Ok(PlotFigure {
+            title: format!(
+                "Fig. 4: normal pressure on the left hopper wall while filling, 45°, 0.08 m outlet{}",
+                fill_mode(quick)
+            ),
+            charts: vec![
+                series_chart(&runs[0], t, "(a) Q = 32 ml/s: ")?,
+                series_chart(&runs[1], t, "(b) Q = 172 ml/s: ")?,
+            ],
+            size: (1500, 650),
+            sim_s,
+        });
+    }
+    let (scenario, what) = if n == 9 {
+        ("discharge_varied_a30", "varied")
+    } else {
+        ("discharge_constant_a30", "constant")
+    };
+    let run = run_of(scenario, quick)?;
+    let t = end_time(quick);
+    let sim_s = runs::ensure(&[(&run, vec![t])], threads)?;
     Ok(PlotFigure {
         title: format!(
             "Fig. {n}: normal pressure on the left hopper wall, {what} discharge, 30°{}",
             mode(quick)
         ),
-        charts: vec![Chart {
-            caption: format!(
-                "segments of {} from the outlet, means over 0.1 s ({} thickness)",
-                segments,
-                thickness(&run)
-            ),
-            x_desc: "t (s)".into(),
-            y_desc: "normal pressure (kPa)".into(),
-            series,
-        }],
+        charts: vec![series_chart(&run, t, "")?],
         size: (1100, 650),
+        sim_s,
+    })
+}
+
+/// Fig. 5: the mean normal pressure along the hopper wall over the filling, 15, 45 and 60
+/// degrees, (a) at 32 and (b) at 172 ml/s.
+pub fn fill_profile_figure(quick: bool, threads: usize) -> Result<PlotFigure, String> {
+    let t = fill_end_time(quick);
+    let mut runs = Vec::new();
+    for q in [32, 172] {
+        for a in [15, 45, 60] {
+            runs.push((q, a, run_of(&format!("fill_q{q}_a{a}"), quick)?));
+        }
+    }
+    let jobs: Vec<(&Run, Vec<f64>)> = runs.iter().map(|(_, _, r)| (r, vec![t])).collect();
+    let sim_s = runs::ensure(&jobs, threads)?;
+    let mut charts = Vec::new();
+    for (tag, q) in [("(a)", 32), ("(b)", 172)] {
+        let mut series = Vec::new();
+        for (i, (_, a, run)) in runs.iter().filter(|r| r.0 == q).enumerate() {
+            series.push(Series {
+                label: format!("{a}°"),
+                colour: i,
+                points: profile(&run.summary(t)?)?,
+            });
+        }
+        charts.push(Chart {
+            caption: format!("{tag} Q = {q} ml/s, mean over the filling"),
+            x_desc: "distance along the hopper wall from the outlet (m)".into(),
+            y_desc: "mean normal pressure (kPa)".into(),
+            series,
+        });
+    }
+    Ok(PlotFigure {
+        title: format!(
+            "Fig. 5: mean normal pressure along the hopper walls while filling, left and right averaged{}",
+            fill_mode(quick)
+        ),
+        charts,
+        size: (1300, 650),
         sim_s,
     })
 }
