@@ -3,7 +3,8 @@
 //! `incline.toml` (rolling at 5/7 g sin(theta); a bean with backspin skids for the time
 //! Coulomb friction takes to bring its contact point to rest, then rolls) and
 //! `soybean_incline.toml` (a bean rests below the rolling-friction angle, tan(theta) = mu_r,
-//! and rolls at 5/7 g (sin(theta) - mu_r cos(theta)) above it).
+//! and rolls at 5/7 g (sin(theta) - mu_r cos(theta)) above it); `clog_teaching.toml` (some 60
+//! beans run out, then an arch forms over the outlet within a second and holds).
 
 extern crate siloflow2d as siloflow;
 
@@ -250,4 +251,39 @@ fn soybean_incline_one_bean_stays_below_the_rolling_friction_angle_one_rolls_abo
     assert!(worst_slip < 1e-3, "it slips at {worst_slip} m/s");
     // Without rolling friction it would roll at 5/7 g sin: the resistance is what holds the first.
     assert!(a < 0.5 * 5.0 / 7.0 * g * s);
+}
+
+#[test]
+fn clog_teaching_clogs_within_a_second_and_stays_clogged() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/clog_teaching.toml");
+    let scn = Scenario::from_path(&p).unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    drop(rx);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let opts = scene::RunOptions {
+        duration: None,
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    let s = scene::run(&scn, &opts, &scene::StartFrom::default(), &tx).unwrap();
+    assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
+    let w = scn.silo.as_ref().unwrap().outlet_width;
+    assert_eq!(s.arch_events.len(), 1, "one arch: {:?}", s.arch_events);
+    let a = &s.arch_events[0];
+    assert!(a.t_formed < 1.0, "the arch formed at {} s", a.t_formed);
+    assert!(a.t_broken.is_none(), "and broke at {:?} s", a.t_broken);
+    // The chain spans the outlet: at least three beans, centres at least half a width apart.
+    assert!(
+        a.n_particles >= 3 && a.span_m > 0.5 * w,
+        "{} beans spanning {} m over a {w} m outlet",
+        a.n_particles,
+        a.span_m
+    );
+    assert!(
+        (30..=120).contains(&s.discharged),
+        "{} beans ran out before it clogged",
+        s.discharged
+    );
 }

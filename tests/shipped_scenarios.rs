@@ -160,6 +160,7 @@ scene_tests! {
     arching_a15_d004: "arching_a15_d004.toml",
     bench_reference: "bench_reference.toml",
     bounce: "bounce.toml",
+    clog_teaching: "clog_teaching.toml",
     default: "default.toml",
     discharge_constant_a30: "discharge_constant_a30.toml",
     discharge_constant_a45: "discharge_constant_a45.toml",
