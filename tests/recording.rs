@@ -107,6 +107,22 @@ fn read_back(rrd: &Path) -> serde_json::Value {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
+/// The default layout and the entities' row counts (`tests/read_views.py`).
+fn read_views(rrd: &Path) -> serde_json::Value {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_views.py");
+    let out = Command::new("python3")
+        .arg(script)
+        .arg(rrd)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "read_views.py failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 fn summary(rrd: &Path) -> serde_json::Value {
     let s = std::fs::read_to_string(rrd.with_extension("summary.json")).unwrap();
     serde_json::from_str(&s).unwrap()
@@ -466,18 +482,7 @@ fn teaching_views_frame_the_outlet_and_mark_the_arch() {
         .unwrap();
     assert!(st.success());
     verify(&rrd);
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_views.py");
-    let out = Command::new("python3")
-        .arg(script)
-        .arg(&rrd)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "read_views.py failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = read_views(&rrd);
     let views = v["views"].as_array().unwrap();
     let named = |p: &str| {
         views
@@ -515,4 +520,51 @@ fn teaching_views_frame_the_outlet_and_mark_the_arch() {
     let tp = &v["panels"]["time_panel"];
     assert_eq!(tp["play_state"][0].as_u64(), Some(3), "time follows: {tp}"); // Following
     assert_eq!(tp["timeline"][0].as_str(), Some("sim_time"), "{tp}");
+}
+
+/// A 3-D silo's default layout: the 3-D view, the mid-plane slice view and the plots; the
+/// recording holds the slice's beans and the walls' cuts.
+#[test]
+fn a_3d_silo_gets_its_mid_plane_slice() {
+    if !python_rerun() {
+        return;
+    }
+    let dir = scratch("slice");
+    let rrd = dir.join("s3.rrd");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/silo3d_small.toml");
+    let st = Command::new(bin())
+        .args([
+            "run",
+            scene,
+            "--threads",
+            "1",
+            "--duration",
+            "0.02",
+            "--out",
+        ])
+        .arg(&rrd)
+        .arg("--cache-dir")
+        .arg(dir.join("cache"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    verify(&rrd);
+    let v = read_views(&rrd);
+    let classes: Vec<(&str, &str)> = v["views"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|w| Some((w["name"].as_str()?, w["class"].as_str()?)))
+        .collect();
+    assert!(classes.contains(&("silo", "3D")), "{classes:?}");
+    assert!(
+        classes
+            .iter()
+            .any(|(n, c)| n.starts_with("mid-plane slice") && *c == "2D"),
+        "{classes:?}"
+    );
+    let e = &v["entities"];
+    for ent in ["/slice/particles", "/slice/walls", "/silo/particles"] {
+        assert!(e[ent].as_u64().unwrap_or(0) > 0, "{ent} missing: {e}");
+    }
 }

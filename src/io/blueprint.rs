@@ -2,7 +2,8 @@
 //! debug:
 //!
 //! - **silo**: the beans in strata or size colours, the walls, the arch (no contact lines, which
-//!   would hide the beans);
+//!   would hide the beans); a 3-D scene also gets its **mid-plane slice** ([`crate::io::slice`]),
+//!   the beans near the vertical mid-plane as 2-D disks, as an experiment's glass wall shows;
 //! - **outlet close-up** (2-D scenes whose outlet an arch detector watches): the same entities,
 //!   framed on the outlet by visual bounds, with the resting beans ringed and the arch chain
 //!   above;
@@ -87,6 +88,14 @@ fn layout(scene: &SceneInfo) -> Layout {
     };
     let mut cols = vec![silo];
     let mut shares = vec![2.0];
+    if scene.dimension == 3 {
+        cols.push(
+            Spatial2DView::new("mid-plane slice: beans within a diameter of the plane y = mid")
+                .with_origin("slice")
+                .into(),
+        );
+        shares.push(1.2);
+    }
     if scene.force_network && scene.dimension == 2 {
         cols.push(
             faded_view(

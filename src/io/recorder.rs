@@ -17,6 +17,7 @@
 
 use crate::io::blueprint::{DRAW_BEANS, DRAW_CONTACTS, DRAW_MARKS, DRAW_RESTING, RING_M};
 use crate::io::colours::bean_colour;
+use crate::io::slice::Slice;
 use crate::io::snapshot::{Frame, Message, SceneInfo};
 use crossbeam_channel::Receiver;
 use std::path::PathBuf;
@@ -64,6 +65,8 @@ struct Logger {
     pressure_named: bool,
     /// Whether the outlet close-up is drawn (its resting beans are logged).
     outlet: bool,
+    /// The mid-plane slice of a 3-D scene.
+    slice: Option<Slice>,
     scene: Option<SceneInfo>,
 }
 
@@ -144,6 +147,21 @@ impl Logger {
             DRAW_CONTACTS,
         )?;
         self.gate = s.walls.iter().position(|w| w.name == "gate");
+        if s.dimension == 3 {
+            self.slice = Slice::of_walls(&s.walls);
+            if let Some(sl) = self.slice {
+                // The slice view is 2-D, y down: (x, z) is logged as (x, -z).
+                let cuts = sl
+                    .walls(&s.walls)
+                    .into_iter()
+                    .map(|c| c.into_iter().map(|[x, z]| [x, -z]).collect::<Vec<_>>());
+                let strips = rerun::LineStrips2D::new(cuts)
+                    .with_radii([0.0015])
+                    .with_colors([[40, 40, 40, 255]])
+                    .with_draw_order(DRAW_CONTACTS);
+                self.rec.log_static("slice/walls", &strips)?;
+            }
+        }
         let text = format!(
             "# {}\n\n{}\n\nSize classes: {}\n\n{}",
             s.scenario,
@@ -235,6 +253,14 @@ impl Logger {
             .zip(&f.stratum)
             .map(|(&c, &s)| bean_colour(c, s))
             .collect();
+        if let Some(sl) = self.slice {
+            let near = sl.beans(&f.pos, &f.radius);
+            let p = rerun::Points2D::new(near.iter().map(|&i| [f.pos[i][0], -f.pos[i][2]]))
+                .with_radii(near.iter().map(|&i| f.radius[i]))
+                .with_colors(near.iter().map(|&i| colours[i]))
+                .with_draw_order(DRAW_BEANS);
+            self.rec.log("slice/particles", &p)?;
+        }
         let radii = f.radius.iter().copied();
         self.points("silo/particles", &f.pos, radii, colours, DRAW_BEANS)?;
         self.rec.log(
@@ -421,6 +447,7 @@ pub fn spawn(
                 marks_drawn: false,
                 pressure_named: false,
                 outlet: false,
+                slice: None,
                 scene: None,
             };
             let mut report = RecorderReport::default();

@@ -97,7 +97,10 @@ fn series_chart(run: &Run, t: f64, caption: &str) -> Result<Chart, String> {
 pub fn series_figure(n: u32, quick: bool, threads: usize) -> Result<PlotFigure, String> {
     if n == 4 {
         let t = fill_end_time(quick);
-        let runs = [run_of("fill_q32_a45", quick)?, run_of("fill_q172_a45", quick)?];
+        let runs = [
+            run_of("fill_q32_a45", quick)?,
+            run_of("fill_q172_a45", quick)?,
+        ];
         let sim_s = runs::ensure(&[(&runs[0], vec![t]), (&runs[1], vec![t])], threads)?;
         return Ok(PlotFigure {
             title: format!(
