@@ -4,7 +4,8 @@
 //! Coulomb friction takes to bring its contact point to rest, then rolls) and
 //! `soybean_incline.toml` (a bean rests below the rolling-friction angle, tan(theta) = mu_r,
 //! and rolls at 5/7 g (sin(theta) - mu_r cos(theta)) above it); `clog_teaching.toml` (some 60
-//! beans run out, then an arch forms over the outlet within a second and holds).
+//! beans run out, then an arch forms over the outlet within a second and holds);
+//! `silo3d_constant.toml` (every discharged bean is put back at the top).
 
 extern crate siloflow2d as siloflow;
 
@@ -286,4 +287,29 @@ fn clog_teaching_clogs_within_a_second_and_stays_clogged() {
         "{} beans ran out before it clogged",
         s.discharged
     );
+}
+
+#[test]
+fn silo3d_constant_puts_every_discharged_bean_back() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/silo3d_constant.toml");
+    let scn = siloflow3d::config::Scenario::from_path(&p).unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    drop(rx);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let opts = siloflow3d::scene::RunOptions {
+        duration: Some(0.4),
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    let start = siloflow3d::scene::StartFrom::default();
+    let s = siloflow3d::scene::run(&scn, &opts, &start, &tx).unwrap();
+    assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
+    assert!(s.discharged > 100, "{} discharged in 0.4 s", s.discharged);
+    // A bean that waits for room at the top is out of the silo for a moment.
+    let waiting = s.discharged - s.reinserted;
+    assert!(waiting <= 2, "{} put back of {}", s.reinserted, s.discharged);
+    assert_eq!(s.particles_initial, 1000);
+    assert_eq!(s.particles_final + waiting, 1000);
 }

@@ -252,6 +252,7 @@ macro_rules! scene_tests_3d {
 
 scene_tests_3d! {
     bounce3d: "bounce3d.toml",
+    silo3d_constant: "silo3d_constant.toml",
     silo3d_small: "silo3d_small.toml",
 }
 
