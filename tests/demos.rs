@@ -309,7 +309,12 @@ fn silo3d_constant_puts_every_discharged_bean_back() {
     assert!(s.discharged > 100, "{} discharged in 0.4 s", s.discharged);
     // A bean that waits for room at the top is out of the silo for a moment.
     let waiting = s.discharged - s.reinserted;
-    assert!(waiting <= 2, "{} put back of {}", s.reinserted, s.discharged);
+    assert!(
+        waiting <= 2,
+        "{} put back of {}",
+        s.reinserted,
+        s.discharged
+    );
     assert_eq!(s.particles_initial, 1000);
     assert_eq!(s.particles_final + waiting, 1000);
 }

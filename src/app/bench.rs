@@ -1,11 +1,6 @@
-//! `siloflow bench`: the work-precision benchmark and the validation runs.
-//!
-//! Work-precision: for each integrator and a ladder of time steps (t_c/dt from 10 to 400 on the
-//! shortest contact), standard scenes are run and their error measured against a reference:
-//! analytic where there is one (restitution and contact time of a head-on collision, the rolling
-//! acceleration on an incline), otherwise a run at the finest step / 8, averaged over seeds (the
-//! discharge rate and the mean wall-segment pressure of a small silo). The run time of each case
-//! is reported with it. Results go to `work-precision.csv` and `work-precision.md`.
+//! `siloflow bench`: the standard scenes of the work-precision benchmark
+//! ([`crate::app::work_precision`]) and of the validation runs (a head-on collision, a bean on
+//! an incline, a small silo's discharge), the kernel timings and the host probe.
 
 use crate::config::Scenario;
 use crate::contact::damping::contact_time;
@@ -16,29 +11,7 @@ use crate::integrate::Integrator;
 use crate::math::{Real, Vector, PI};
 use crate::scene;
 use crate::walls::{Wall, Walls};
-use std::fmt::Write as _;
 use std::time::Instant;
-
-/// One measured case.
-#[derive(Clone, Debug)]
-pub struct Row {
-    /// Integrator name.
-    pub integrator: &'static str,
-    /// Scene and quantity.
-    pub case: &'static str,
-    /// Time steps per shortest contact time.
-    pub steps_per_tc: Real,
-    /// Time step (s).
-    pub dt: Real,
-    /// Measured value.
-    pub value: Real,
-    /// Reference value.
-    pub reference: Real,
-    /// Relative error |value - reference| / |reference| (NaN if it blew up).
-    pub rel_error: Real,
-    /// Wall-clock time of the case (s).
-    pub run_time_s: Real,
-}
 
 fn table1(damping: Damping, mu: Real) -> (ContactLaw, ContactLaw) {
     (
@@ -203,6 +176,14 @@ pub fn incline(integ: Integrator, steps_per_tc: Real) -> (Option<Real>, Real) {
     )
 }
 
+/// The shortest contact time of the small silo of [`discharge`] (s), from `check`.
+pub fn silo_min_contact_time() -> Real {
+    let scn = Scenario::from_str(SILO, "wp").expect("the benchmark's silo");
+    crate::config::check::check(&scn).min_contact_time
+}
+
+/// A small silo (400 beans, 45 degrees, 0.04 m outlet, Table 1 with the gamma damping
+/// reading), discharged for 0.6 s.
 const SILO: &str = r#"
 [time]
 dt_s = 5.2711e-6
@@ -259,177 +240,6 @@ pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)>
         sc.log.discharged as Real,
         hop.iter().sum::<Real>() / hop.len() as Real,
     ))
-}
-
-fn rel(v: Real, r: Real) -> Real {
-    ((v - r) / r).abs()
-}
-
-/// Runs the work-precision benchmark; `quick` uses fewer steps and one seed.
-pub fn work_precision(quick: bool, progress: bool) -> Vec<Row> {
-    let ladder: &[Real] = if quick {
-        &[10.0, 27.0, 100.0]
-    } else {
-        &[10.0, 20.0, 27.0, 50.0, 100.0, 200.0, 400.0]
-    };
-    let seeds: &[u64] = if quick { &[1] } else { &[1, 2] };
-    let mut rows = Vec::new();
-    for integ in Integrator::ALL {
-        for &s in ladder {
-            let t = Instant::now();
-            let (res, tc, dt) = collision(integ, s);
-            let el = t.elapsed().as_secs_f64();
-            let (e, tcm) = res.unwrap_or((Real::NAN, Real::NAN));
-            rows.push(Row {
-                integrator: integ.name(),
-                case: "collision restitution (analytic e = 0.5)",
-                steps_per_tc: s,
-                dt,
-                value: e,
-                reference: 0.5,
-                rel_error: rel(e, 0.5),
-                run_time_s: el,
-            });
-            rows.push(Row {
-                integrator: integ.name(),
-                case: "collision contact time (analytic)",
-                steps_per_tc: s,
-                dt,
-                value: tcm,
-                reference: tc,
-                rel_error: rel(tcm, tc),
-                run_time_s: el,
-            });
-            let t = Instant::now();
-            let (acc, dt) = incline(integ, s);
-            let exact = 5.0 / 7.0 * 9.81 * 20f64.to_radians().sin();
-            let a = acc.unwrap_or(Real::NAN);
-            rows.push(Row {
-                integrator: integ.name(),
-                case: "incline rolling acceleration (analytic 5/7 g sin)",
-                steps_per_tc: s,
-                dt,
-                value: a,
-                reference: exact,
-                rel_error: rel(a, exact),
-                run_time_s: t.elapsed().as_secs_f64(),
-            });
-        }
-        if progress {
-            eprintln!("  {}: analytic cases done", integ.name());
-        }
-    }
-    // Silo: reference at the finest dt / 8 with velocity Verlet, averaged over seeds.
-    let tc_min = {
-        let scn = Scenario::from_str(SILO, "wp").unwrap();
-        crate::config::check::check(&scn).min_contact_time
-    };
-    let silo_ladder: &[Real] = if quick {
-        &[10.0, 27.0]
-    } else {
-        &[10.0, 20.0, 27.0, 50.0]
-    };
-    let dt_ref = tc_min / silo_ladder.iter().cloned().fold(0.0, Real::max) / 8.0;
-    let mut refs = (0.0, 0.0);
-    for &seed in seeds {
-        let r = discharge(Integrator::VelocityVerlet, dt_ref, seed).expect("reference run");
-        refs.0 += r.0 / seeds.len() as Real;
-        refs.1 += r.1 / seeds.len() as Real;
-    }
-    if progress {
-        eprintln!(
-            "  silo reference at dt = {dt_ref:.3e} s: {:.1} discharged, {:.1} Pa",
-            refs.0, refs.1
-        );
-    }
-    for integ in Integrator::ALL {
-        for &s in silo_ladder {
-            let dt = tc_min / s;
-            let t = Instant::now();
-            let mut acc = Some((0.0, 0.0));
-            for &seed in seeds {
-                acc = match (acc, discharge(integ, dt, seed)) {
-                    (Some(a), Some(r)) => Some((
-                        a.0 + r.0 / seeds.len() as Real,
-                        a.1 + r.1 / seeds.len() as Real,
-                    )),
-                    _ => None,
-                };
-            }
-            let el = t.elapsed().as_secs_f64() / seeds.len() as Real;
-            let (n, pr) = acc.unwrap_or((Real::NAN, Real::NAN));
-            rows.push(Row {
-                integrator: integ.name(),
-                case: "silo discharged count in 0.6 s (ref: dt/8 run)",
-                steps_per_tc: s,
-                dt,
-                value: n,
-                reference: refs.0,
-                rel_error: rel(n, refs.0),
-                run_time_s: el,
-            });
-            rows.push(Row {
-                integrator: integ.name(),
-                case: "silo mean hopper normal pressure (ref: dt/8 run)",
-                steps_per_tc: s,
-                dt,
-                value: pr,
-                reference: refs.1,
-                rel_error: rel(pr, refs.1),
-                run_time_s: el,
-            });
-        }
-        if progress {
-            eprintln!("  {}: silo cases done", integ.name());
-        }
-    }
-    rows
-}
-
-/// CSV of the rows.
-pub fn to_csv(rows: &[Row]) -> String {
-    let mut s =
-        String::from("integrator,case,steps_per_tc,dt_s,value,reference,rel_error,run_time_s\n");
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "{},\"{}\",{},{:e},{},{},{},{:.4}",
-            r.integrator,
-            r.case,
-            r.steps_per_tc,
-            r.dt,
-            r.value,
-            r.reference,
-            r.rel_error,
-            r.run_time_s
-        );
-    }
-    s
-}
-
-/// Markdown table of the rows, one table per case.
-pub fn to_markdown(rows: &[Row], header: &str) -> String {
-    let mut s = format!("# Work-precision benchmark\n\n{header}\n");
-    let mut cases: Vec<&str> = rows.iter().map(|r| r.case).collect();
-    cases.dedup();
-    cases.sort();
-    cases.dedup();
-    for c in cases {
-        let _ = writeln!(s, "\n## {c}\n\n| integrator | t_c/dt | dt (s) | value | reference | rel. error | run time (s) |\n|---|---|---|---|---|---|---|");
-        for r in rows.iter().filter(|r| r.case == c) {
-            let err = if r.rel_error.is_nan() {
-                "blew up".to_string()
-            } else {
-                format!("{:.2e}", r.rel_error)
-            };
-            let _ = writeln!(
-                s,
-                "| {} | {} | {:.3e} | {:.5e} | {:.5e} | {} | {:.3} |",
-                r.integrator, r.steps_per_tc, r.dt, r.value, r.reference, err, r.run_time_s
-            );
-        }
-    }
-    s
 }
 
 /// One kernel's timing.

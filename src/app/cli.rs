@@ -58,9 +58,9 @@ enum Command {
 #[derive(Subcommand, Debug)]
 enum BenchCommand {
     /// Error against a reference and run time, per integrator over a ladder of dt; writes
-    /// work-precision.csv and work-precision.md.
+    /// work-precision.csv, .md and .png (error against run time, with the seeds' error bars).
     WorkPrecision {
-        /// Fewer steps and one seed (a minute instead of several).
+        /// A shorter ladder and three seeds (minutes instead of tens of minutes).
         #[arg(long)]
         quick: bool,
         /// Directory for the two files.
@@ -242,21 +242,35 @@ fn bench(what: BenchCommand) -> i32 {
                 "siloflow: work-precision benchmark{}",
                 if quick { " (quick)" } else { "" }
             );
-            let rows = crate::app::bench::work_precision(quick, true);
+            use crate::app::work_precision as wp;
+            let rows = wp::work_precision(quick, true);
             let header = format!(
-                "Produced by `siloflow bench work-precision{}` in {:.0} s on {} threads of this machine. Relative errors against an analytic value or, for the silo, against a velocity-Verlet run at the finest dt / 8 averaged over the same seeds. \"blew up\": the run diverged or the guard stopped it. Run time: wall-clock seconds of the case (single-threaded).",
+                "Produced by `siloflow bench work-precision{}` in {:.0} s on this machine (each run on one thread; a silo case's seeds side by side). Relative errors against an analytic value or, for the silo, of the seeds' mean against the mean of a velocity-Verlet run at a 4x finer dt over the same seeds; +- is one standard error of that difference from the seeds, and the spread is the seed-to-seed standard deviation of one reference run. \"blew up\": the run diverged or the guard stopped it. Run time: wall-clock seconds of one run of the case.",
                 if quick { " --quick" } else { "" },
                 t.elapsed().as_secs_f64(),
-                1
             );
-            let csv = crate::app::bench::to_csv(&rows);
-            let md = crate::app::bench::to_markdown(&rows, &header);
+            let title = format!(
+                "Work-precision: relative error against run time{}",
+                if quick { " [quick]" } else { "" }
+            );
             let w = std::fs::create_dir_all(&out_dir)
-                .and_then(|_| std::fs::write(out_dir.join("work-precision.csv"), csv))
-                .and_then(|_| std::fs::write(out_dir.join("work-precision.md"), md));
+                .map_err(|e| e.to_string())
+                .and_then(|_| {
+                    let csv = out_dir.join("work-precision.csv");
+                    std::fs::write(&csv, wp::to_csv(&rows)).map_err(|e| e.to_string())?;
+                    let md = out_dir.join("work-precision.md");
+                    std::fs::write(&md, wp::to_markdown(&rows, &header))
+                        .map_err(|e| e.to_string())?;
+                    let png = wp::plot(&rows, &title)?;
+                    crate::app::figure::png_out::write(&png, &out_dir.join("work-precision.png"))
+                        .map(|_| ())
+                });
             match w {
                 Ok(()) => {
-                    eprintln!("wrote {}/work-precision.csv and .md", out_dir.display());
+                    eprintln!(
+                        "wrote {}/work-precision.csv, .md and .png",
+                        out_dir.display()
+                    );
                     0
                 }
                 Err(e) => {

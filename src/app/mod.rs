@@ -1,4 +1,5 @@
-//! The application layer: the command line ([`cli`]), the benchmarks ([`bench`]), the
+//! The application layer: the command line ([`cli`]), the benchmarks ([`bench`],
+//! [`work_precision`]), the
 //! validation studies ([`validate`]), parameter sweeps ([`sweep`]) and PNG figures
 //! ([`figure`]). Nothing below depends on it.
 //!
@@ -14,5 +15,7 @@ pub mod figure;
 pub mod sweep;
 #[cfg(not(dim3))]
 pub mod validate;
+#[cfg(not(dim3))]
+pub mod work_precision;
 
 pub use cli::main;

@@ -173,12 +173,25 @@ fn time(
     t: &TimeSec,
 ) -> Result<(Real, Real, Integrator, Option<(Real, Real)>), ScenarioError> {
     use super::schema::DtSec;
+    let steps = match (t.auto_accuracy.as_deref(), t.auto_steps_per_contact) {
+        (None | Some("fine"), n) => n.unwrap_or(50.0),
+        (Some("spread"), None) => super::time_step::SPREAD_STEPS_PER_CONTACT,
+        (Some("spread"), Some(_)) => {
+            return Err(cx.err(
+                "time.auto_accuracy",
+                "\"spread\" sets the steps per contact itself: drop auto_steps_per_contact, or the accuracy target",
+            ))
+        }
+        (Some(w), _) => {
+            return Err(cx.err(
+                "time.auto_accuracy",
+                format!("\"{w}\": use \"fine\" (50 steps per contact) or \"spread\" (errors inside the seed-to-seed spread)"),
+            ))
+        }
+    };
     let auto = match &t.dt_s {
         DtSec::Word(w) if w == "auto" => Some((
-            cx.positive(
-                "time.auto_steps_per_contact",
-                t.auto_steps_per_contact.unwrap_or(50.0),
-            )?,
+            cx.positive("time.auto_steps_per_contact", steps)?,
             cx.positive(
                 "time.auto_stability_fraction",
                 t.auto_stability_fraction.unwrap_or(0.5),
@@ -197,8 +210,11 @@ fn time(
             ))
         }
         DtSec::Value(_) => {
-            if t.auto_steps_per_contact.is_some() || t.auto_stability_fraction.is_some() {
-                return Err(cx.err("time.dt_s", "auto_steps_per_contact / auto_stability_fraction only apply with dt_s = \"auto\""));
+            if t.auto_steps_per_contact.is_some()
+                || t.auto_stability_fraction.is_some()
+                || t.auto_accuracy.is_some()
+            {
+                return Err(cx.err("time.dt_s", "auto_steps_per_contact / auto_stability_fraction / auto_accuracy only apply with dt_s = \"auto\""));
             }
             None
         }

@@ -77,6 +77,7 @@ pub(crate) struct TimeSec {
     pub(crate) auto_steps_per_contact: Option<Real>,
     /// With dt_s = "auto": at most this fraction of the stable dt.
     pub(crate) auto_stability_fraction: Option<Real>,
+    pub(crate) auto_accuracy: Option<String>,
 }
 
 /// `dt_s`: seconds, or the word "auto"; anything else is reported with the key.

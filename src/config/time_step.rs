@@ -1,8 +1,17 @@
 //! `dt_s = "auto"`, resolved once the scenario is read: the largest step that gives each
 //! contact `auto_steps_per_contact` steps and stays within `auto_stability_fraction` of the
-//! integrator's stable step (from [`super::check`]).
+//! integrator's stable step (from [`super::check`]). `auto_accuracy` names the target that sets
+//! the steps per contact: `"fine"` (50, the default) or `"spread"`
+//! ([`SPREAD_STEPS_PER_CONTACT`]).
 
 use super::check::check;
+use crate::math::Real;
+
+/// Steps per shortest contact time of the largest dt whose errors on a silo's discharge and
+/// hopper pressures stay inside the seed-to-seed spread of the flow, for velocity Verlet: the
+/// value `siloflow bench work-precision` measures (`work-precision.md`, "The largest dt inside
+/// the seed-to-seed spread"), used by `auto_accuracy = "spread"`.
+pub const SPREAD_STEPS_PER_CONTACT: Real = 14.0;
 use super::fields::Ctx;
 use super::{Scenario, ScenarioError};
 

@@ -79,6 +79,7 @@ fn series_chart(run: &Run, t: f64, caption: &str) -> Result<Chart, String> {
                 .filter(|p| p.wall == "left_hopper" && p.t >= 0.0)
                 .filter_map(|p| p.normal_pa.get(k).map(|&v| (p.t, v as f64 / 1000.0)))
                 .collect(),
+            bars: Vec::new(),
         })
         .collect();
     Ok(Chart {
@@ -89,6 +90,7 @@ fn series_chart(run: &Run, t: f64, caption: &str) -> Result<Chart, String> {
         x_desc: "t (s)".into(),
         y_desc: "normal pressure (kPa)".into(),
         series,
+        log_axes: false,
     })
 }
 
@@ -154,6 +156,7 @@ pub fn fill_profile_figure(quick: bool, threads: usize) -> Result<PlotFigure, St
                 label: format!("{a}°"),
                 colour: i,
                 points: profile(&run.summary(t)?)?,
+                bars: Vec::new(),
             });
         }
         charts.push(Chart {
@@ -161,6 +164,7 @@ pub fn fill_profile_figure(quick: bool, threads: usize) -> Result<PlotFigure, St
             x_desc: "distance along the hopper wall from the outlet (m)".into(),
             y_desc: "mean normal pressure (kPa)".into(),
             series,
+            log_axes: false,
         });
     }
     Ok(PlotFigure {
@@ -233,8 +237,10 @@ pub fn profile_figure(quick: bool, threads: usize) -> Result<PlotFigure, String>
                 label: label(profiles[i].0),
                 colour: i,
                 points: profiles[i].1.clone(),
+                bars: Vec::new(),
             })
             .collect(),
+        log_axes: false,
     };
     Ok(PlotFigure {
         title: format!(
