@@ -103,6 +103,10 @@ pub struct Scenario {
     pub silo: Option<Silo>,
     /// Removal depth below the outlet plane (m).
     pub removal_depth: Real,
+    /// Upward surface velocity of the silo's side walls (m/s, eq. 17's v_w): the walls slide
+    /// past the beans, so the wall friction is fully mobilised upwards on them (Janssen's
+    /// assumption); 0 for still walls.
+    pub wall_slide: Real,
     /// Particle density (kg/m^3).
     pub density: Real,
     /// Mass model of the 2-D particles.

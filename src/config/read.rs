@@ -32,7 +32,7 @@ pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError
         &material.pp,
     )?;
     let pw = cx.material("materials.particle_wall", mats.particle_wall, &material.pw)?;
-    let (silo, removal_depth) = silo(&cx, file.silo.as_ref())?;
+    let (silo, removal_depth, wall_slide) = silo(&cx, file.silo.as_ref())?;
     let (density, mass_model, fill) = particles(&cx, file.particles, silo.as_ref())?;
     let walls = walls(&cx, &file.walls)?;
     let bodies = bodies(&cx, &file.bodies)?;
@@ -85,6 +85,7 @@ pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError
         integrator,
         silo,
         removal_depth,
+        wall_slide,
         density,
         mass_model,
         fill,

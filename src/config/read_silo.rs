@@ -1,7 +1,7 @@
 //! Reading `[silo]`: the 2-D silo (`width_m`, `outlet_width_m`) or the 3-D one (`diameter_m`,
 //! `outlet_diameter_m`), each refusing the other dimension's keys; then, for both, the height,
 //! the hopper angle and its convention, whether the hopper fits under the height, and the
-//! removal depth below the outlet.
+//! removal depth below the outlet and the side walls' slide.
 
 use super::errors::ScenarioError;
 use super::fields::Ctx;
@@ -21,10 +21,18 @@ const KEYS: ([&str; 2], [&str; 2]) = (
     ["width_m", "outlet_width_m"],
 );
 
-/// `[silo]`: the silo, and the removal depth below its outlet (m).
-pub(super) fn silo(cx: &Ctx, s: Option<&SiloSec>) -> Result<(Option<Silo>, Real), ScenarioError> {
+/// The fastest side-wall slide read (m/s): beyond it a bean touching the wall is no longer in
+/// quasi-static contact (the slide is meant to be slow against the beans' settling speeds).
+const MAX_SLIDE_M_S: Real = 1.0;
+
+/// `[silo]`: the silo, the removal depth below its outlet (m) and the side walls' upward slide
+/// (m/s).
+pub(super) fn silo(
+    cx: &Ctx,
+    s: Option<&SiloSec>,
+) -> Result<(Option<Silo>, Real, Real), ScenarioError> {
     let Some(s) = s else {
-        return Ok((None, 0.05));
+        return Ok((None, 0.05, 0.0));
     };
     let (width, outlet) = sizes(cx, s)?;
     let height = cx.positive("silo.height_m", s.height_m)?;
@@ -67,7 +75,14 @@ pub(super) fn silo(cx: &Ctx, s: Option<&SiloSec>) -> Result<(Option<Silo>, Real)
         Some(d) => cx.positive("silo.removal_depth_m", d)?,
         None => 0.05,
     };
-    Ok((Some(silo), removal))
+    let slide = s.wall_slide_m_s.unwrap_or(0.0);
+    if !(slide.abs() <= MAX_SLIDE_M_S) {
+        return Err(cx.err(
+            "silo.wall_slide_m_s",
+            format!("must be a slow slide, between -{MAX_SLIDE_M_S} and {MAX_SLIDE_M_S} m/s, got {slide}: a few mm/s mobilises the wall friction"),
+        ));
+    }
+    Ok((Some(silo), removal, slide))
 }
 
 /// The silo's width (2-D) or diameter (3-D) and its outlet's (m), from this dimension's keys.

@@ -120,6 +120,8 @@ pub(crate) struct SiloSec {
     pub(crate) outlet_diameter_m: Option<Real>,
     /// Depth below the outlet plane at which discharged particles are removed (m).
     pub(crate) removal_depth_m: Option<Real>,
+    /// Upward surface speed of the side walls past the beans (m/s); 0 by default.
+    pub(crate) wall_slide_m_s: Option<Real>,
 }
 
 #[derive(Deserialize, Debug)]

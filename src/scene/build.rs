@@ -1,18 +1,24 @@
 //! Building a scenario's scene: its walls (the silo's, then the extra ones), its starting beans
 //! (the lattice fill, then the bodies) and the world that holds them.
 
+use crate::config::silo::SIDE_WALLS;
 use crate::config::{Fill, FillMethod, Scenario};
 use crate::engine::particles::Particles;
 use crate::engine::World;
+use crate::math::along_up;
 use crate::scene::fill::lattice_fill;
 use crate::walls::Walls;
 
 impl Scenario {
-    /// All walls of the scene: the silo's (gate last among them) and then the extra ones.
+    /// All walls of the scene: the silo's (gate last among them) and then the extra ones. The
+    /// side walls slide upwards at [`Scenario::wall_slide`] (a surface velocity: they stay put).
     pub fn all_walls(&self) -> Walls {
         let mut w = Walls::default();
         if let Some(s) = &self.silo {
-            for wall in s.walls() {
+            for mut wall in s.walls() {
+                if self.wall_slide != 0.0 && [SIDE_WALLS.0, SIDE_WALLS.1].contains(&&*wall.name) {
+                    wall.vel = along_up(self.wall_slide);
+                }
                 w.push(wall);
             }
         }
