@@ -174,6 +174,7 @@ scene_tests! {
     fill_q32_a45: "fill_q32_a45.toml",
     fill_q32_a60: "fill_q32_a60.toml",
     incline: "incline.toml",
+    janssen_column: "janssen_column.toml",
     paper_literal_damping: "paper_literal_damping.toml",
     soybean_incline: "soybean_incline.toml",
     zigzag_a30: "zigzag_a30.toml",

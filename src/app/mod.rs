@@ -1,5 +1,5 @@
 //! The application layer: the command line ([`cli`]), the benchmarks ([`bench`]), the
-//! validation studies ([`validate`]), parameter sweeps ([`sweep`]) and PNG figures
+//! validation studies ([`validate`], its poured Janssen column [`janssen`]), parameter sweeps ([`sweep`]) and PNG figures
 //! ([`figure`]). Nothing below depends on it.
 //!
 //! The benchmarks, studies, sweeps and figures are the 2-D crate's only: a sweep runs its
@@ -10,6 +10,8 @@ pub mod bench;
 pub mod cli;
 #[cfg(not(dim3))]
 pub mod figure;
+#[cfg(not(dim3))]
+pub mod janssen;
 #[cfg(not(dim3))]
 pub mod sweep;
 #[cfg(not(dim3))]

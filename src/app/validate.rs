@@ -4,7 +4,8 @@
 //! - Beverloo: discharge rates of a flat-bottomed 2-D silo over several outlet widths D, fitted
 //!   to Q = C n_A sqrt(g) (D - k d)^(3/2) (particles per second, n_A the number of particles per
 //!   unit area of the settled packing, d the mean diameter), and with a free exponent.
-//! - Janssen: wall normal force per length along a tall narrow column, against the saturation
+//! - Janssen: wall normal force per length along a tall poured column with sliding walls
+//!   ([`crate::app::janssen`]), against the saturation
 //!   value rho_b g W / (2 mu_w) (per unit thickness) and the Janssen profile.
 
 use crate::app::bench::collision_with;
@@ -144,68 +145,75 @@ pub fn beverloo_fit(pts: &[(Real, Real, Real, Real)]) -> (Real, Real, Real, Real
     (c, k, m, a / (na * g.sqrt()))
 }
 
-/// Janssen column: (depth below the surface m, wall normal force per length N/m) per segment,
-/// averaged over both side walls; the saturation value rho_b g W / (2 mu_w) (N/m); the surface
-/// height (m); and rho_b g, the weight per unit area of the packing (N/m^2 per unit thickness).
-pub fn janssen() -> (Vec<(Real, Real)>, Real, Real, Real) {
-    let width = 0.1;
-    let src = format!(
-        r#"
-[time]
-dt_s = 5.2711e-6
-duration_s = 0.0
-[silo]
-width_m = {width}
-height_m = 1.6
-hopper_angle_deg = 0
-outlet_width_m = 0.02
-[particles]
-density_kg_m3 = 1033
-classes = [{{ diameter_m = 0.006, count = 900 }}, {{ diameter_m = 0.0075, count = 1100 }}]
-[particles.fill]
-method = "lattice"
-settle_s = 1.2
-settle_damping = {{ restitution = 0.1 }}
-[discharge]
-mode = "closed"
-[pressure]
-segments = 32
-thickness_m = 1.0
-average_from_s = -0.2
-average_to_s = 0.0
-[materials.particle_particle]
-damping = {{ gamma_per_s = 130.48 }}
-[materials.particle_wall]
-damping = {{ gamma_per_s = 139.62 }}
-"#
+/// Seeds of the validation's poured Janssen columns.
+const JANSSEN_SEEDS: [u64; 3] = [1, 2, 3];
+
+/// The Janssen section of the validation: the tall poured column of
+/// [`crate::app::janssen::tall_column_text`] for each of [`JANSSEN_SEEDS`], against Janssen's
+/// saturation and profile.
+pub fn janssen_section(progress: bool) -> String {
+    use crate::app::janssen::{run_column, tall_column_text};
+    let cols: Vec<_> = JANSSEN_SEEDS
+        .iter()
+        .map(|&seed| {
+            let c = run_column(&tall_column_text(seed), 1).expect("valid column");
+            if progress {
+                eprintln!(
+                    "  Janssen seed {seed}: deep / saturation {:.3}",
+                    c.deep() / c.sat
+                );
+            }
+            c
+        })
+        .collect();
+    let mut s = String::new();
+    let c0 = &cols[0];
+    let _ = writeln!(
+        s,
+        "## Janssen, poured column (0.1 m wide, 2,300 beans poured at random, walls sliding up at 2 mm/s)\n\nThe paper's mix poured at 172 ml/s into a flat-bottomed column 0.1 m wide (to about {:.2} m, 10 W), soybean contacts (`[materials] name = \"soybean\"`: mu = 0.45 between beans, mu_w = {:.2} at the walls, rolling friction 0.05), the side walls sliding upwards past the beans at 2 mm/s from the start (`[silo] wall_slide_m_s`) so that their friction is mobilised upwards on the fill, as when a Janssen test's floor is lowered. Wall normal force per length (both walls, 60 segments) averaged over t = 3.2-3.6 s; rho_b from the beans 1-3 W above the floor; depth below the flat surface that holds all beans at rho_b. Saturation rho_b g W / (2 mu_w) against the mean deeper than 2.5 W; K fitted to the whole profile sigma_h(z) = sat (1 - exp(-2 mu_w K z / W)) with the saturation fixed.\n\n| seed | rho_b g (N/m^2) | saturation (N/m) | mean below 2.5 W (N/m) | ratio | fitted K | decay length (m) | rms misfit / sat | mobilised |\n|---|---|---|---|---|---|---|---|---|",
+        c0.surface, c0.mu_w
     );
-    let scn = Scenario::from_str(&src, "janssen").expect("valid");
-    let mut sc = scene::setup(&scn);
-    while sc.world.time < 0.0 {
-        sc.step();
+    for (c, seed) in cols.iter().zip(JANSSEN_SEEDS) {
+        let _ = writeln!(
+            s,
+            "| {seed} | {:.1} | {:.2} | {:.2} | **{:.3}** | {:.2} | {:.3} | {:.2} | {:.2} |",
+            c.rho_b_g,
+            c.sat,
+            c.deep(),
+            c.deep() / c.sat,
+            c.k,
+            c.lambda(),
+            c.misfit,
+            c.mobilised
+        );
     }
-    let w = &sc.world;
-    let top = w.particles.pos.iter().map(|p| p.y).fold(0.0, Real::max);
-    let (na, _) = packing(w, (0.01, 0.09), (0.1, top - 0.1));
-    let mbar = w.particles.mass.iter().sum::<Real>() / w.particles.len() as Real;
-    let sat = na * mbar * 9.81 * width / (2.0 * w.pw.mu);
-    let segs = sc.pressure.as_ref().unwrap().summary(w);
-    // Both side walls have the same segments: average them per depth.
-    let left: Vec<_> = segs.iter().filter(|s| s.wall == "left_wall").collect();
-    let right: Vec<_> = segs.iter().filter(|s| s.wall == "right_wall").collect();
-    let mut prof = Vec::new();
-    for (l, r) in left.iter().zip(&right) {
-        let yc = 0.5 * (l.a_m[1] + l.b_m[1]);
-        if yc < top {
-            // thickness 1 m: the "pressure" is the force per wall length (N/m).
-            prof.push((
-                top - yc,
-                0.5 * (l.mean_normal_pressure_pa + r.mean_normal_pressure_pa),
-            ));
+    let _ = writeln!(
+        s,
+        "\nSeed {} in 0.1 m depth bands (wall normal force per length, N/m, against Janssen's profile with the fitted K):\n\n| depth (m) | measured | Janssen |\n|---|---|---|",
+        JANSSEN_SEEDS[0]
+    );
+    let lambda = c0.lambda();
+    let mut z0 = 0.0;
+    while z0 < c0.surface {
+        let z1 = z0 + 0.1;
+        let pts: Vec<_> = c0
+            .profile
+            .iter()
+            .filter(|p| p.0 > z0 && p.0 <= z1)
+            .collect();
+        if !pts.is_empty() {
+            let n = pts.len() as Real;
+            let m = pts.iter().map(|p| p.1).sum::<Real>() / n;
+            let j = pts
+                .iter()
+                .map(|p| crate::measure::janssen::profile(p.0, c0.sat, lambda))
+                .sum::<Real>()
+                / n;
+            let _ = writeln!(s, "| {z0:.1}-{z1:.1} | {m:.2} | {j:.2} |");
         }
+        z0 = z1;
     }
-    prof.sort_by(|a, b| a.0.total_cmp(&b.0));
-    (prof, sat, top, na * mbar * 9.81)
+    s
 }
 
 /// Runs the validation and returns it as markdown.
@@ -242,28 +250,7 @@ pub fn validate(progress: bool) -> String {
     if progress {
         eprintln!("  Beverloo fit: C = {c:.3}, k = {k:.2}, exponent {m:.2}");
     }
-    let (prof, sat, top, rho_g) = janssen();
-    let deep: Vec<Real> = prof
-        .iter()
-        .filter(|p| p.0 > 0.6 * top)
-        .map(|p| p.1)
-        .collect();
-    let deep_mean = deep.iter().sum::<Real>() / deep.len().max(1) as Real;
-    let _ = writeln!(
-        s,
-        "## Janssen, tall column (0.1 m wide, 2,000 beans settled 1.2 s, fill height {top:.3} m)\n\nWall normal force per unit wall length, mean of both side walls, averaged over the last 0.2 s of settling.\nSaturation predicted by Janssen (fully mobilised wall friction mu_w = 0.35): rho_b g W / (2 mu_w) = **{sat:.2} N/m**; measured mean below 60 % of the depth: **{deep_mean:.2} N/m** (ratio {:.2}). The last column is the apparent lateral pressure ratio p_w / (rho_b g z): a Janssen profile has it fall with depth, a hydrostatic-like one keeps it constant.\n\n| depth z (m) | wall normal force per length (N/m) | rho_b g z (N/m) | p_w / (rho_b g z) |\n|---|---|---|---|",
-        deep_mean / sat
-    );
-    for p in prof.iter().rev() {
-        let _ = writeln!(
-            s,
-            "| {:.3} | {:.2} | {:.2} | {:.2} |",
-            p.0,
-            p.1,
-            rho_g * p.0,
-            p.1 / (rho_g * p.0)
-        );
-    }
+    s.push_str(&janssen_section(progress));
     s
 }
 
