@@ -133,6 +133,31 @@ fn outlet_wider_than_silo_is_refused() {
 }
 
 #[test]
+fn a_fast_wall_slide_is_refused_and_a_slow_one_moves_only_the_side_walls() {
+    let slide = |v: &str| {
+        GOOD.replace(
+            "outlet_width_m = 0.06",
+            &format!("outlet_width_m = 0.06\nwall_slide_m_s = {v}"),
+        )
+    };
+    let e = err(&slide("2.5"));
+    assert_eq!(e.key, "silo.wall_slide_m_s", "{e}");
+    assert!(
+        e.message.contains("2.5") && e.message.contains("mm/s"),
+        "{e}"
+    );
+    let s = Scenario::from_str(&slide("0.002"), "t").unwrap();
+    for w in &s.all_walls().list {
+        let up = if w.name.ends_with("_wall") {
+            0.002
+        } else {
+            0.0
+        };
+        assert_eq!((w.vel.x, w.vel.y), (0.0, up), "{}", w.name);
+    }
+}
+
+#[test]
 fn particles_that_cannot_fit_are_refused() {
     let e = err(&GOOD.replace("count = 100", "count = 100000"));
     assert_eq!(e.key, "particles.classes");

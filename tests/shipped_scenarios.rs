@@ -102,6 +102,12 @@ fn runs_to_its_walls(file: &str) {
         ),
         Kind::Demo => (scn.duration, "demo: its whole duration"),
     };
+    // A fill's bottom pressure is read over the run's own window (a file may average later,
+    // after its pour has settled).
+    let mut scn = scn;
+    if let (Kind::Fill, Some(p)) = (kind(&scn), scn.pressure.as_mut()) {
+        p.window = (0.0, window);
+    }
     let t0 = std::time::Instant::now();
     let s = run(&scn, window);
     eprintln!(

@@ -213,8 +213,15 @@ pub fn janssen_section(progress: bool) -> String {
         }
         z0 = z1;
     }
+    // The runs that tell what it takes: the shipped 0.08 m column with other contacts (made
+    // by hand, by editing its materials; not rerun here).
+    s.push_str(JANSSEN_WHAT_IT_TAKES);
     s
 }
+
+/// What the poured column needs, from runs of `scenarios/janssen_column.toml` with its
+/// materials changed (tests/janssen.rs runs the shipped one).
+const JANSSEN_WHAT_IT_TAKES: &str = "\nWhat it takes (the 0.08 m column of `scenarios/janssen_column.toml`, seeds 1-2, tests/janssen.rs): a random pour instead of a lattice, a slow upward slide of the side walls (2 mm/s; with Table 1's contacts 1 cm/s spins the wall beans faster and mobilises 56 % instead of 73 %), and contacts under which the beans at a wall slide along it rather than roll. With Table 1's contacts (friction 0.33 between beans, below the walls' 0.35, no rolling friction) the wall beans roll: 22 % of the wall force is on sliding contacts, the friction is 73 % mobilised and the deep stress is 1.35 x the saturation; Table 1 with rolling friction 0.1 gives 86-91 % and 1.11-1.17 x; the soybean contacts 82-98 % and 0.93-1.11 x over four seeds (these from the shipped file with its materials changed, window 1.6-2.0 s). The fitted K (1.3-2.0, decay length about one width) is not Jaky's 1 - sin(phi) (about 0.5): it rests on the top two widths, where a wall segment of 2-3 beans carries force chains whose spread (30-50 % per segment) the fit's misfit shows; deep down the spread averages out and the saturation does not depend on K. The earlier column settled from a lattice with still walls gave 2.79 x.\n";
 
 /// Runs the validation and returns it as markdown.
 pub fn validate(progress: bool) -> String {

@@ -76,7 +76,7 @@ pub(super) fn silo(
         None => 0.05,
     };
     let slide = s.wall_slide_m_s.unwrap_or(0.0);
-    if !(slide.abs() <= MAX_SLIDE_M_S) {
+    if !slide.is_finite() || slide.abs() > MAX_SLIDE_M_S {
         return Err(cx.err(
             "silo.wall_slide_m_s",
             format!("must be a slow slide, between -{MAX_SLIDE_M_S} and {MAX_SLIDE_M_S} m/s, got {slide}: a few mm/s mobilises the wall friction"),
