@@ -33,7 +33,7 @@ pub struct Column {
     pub sat: Real,
     /// (depth m, wall normal force per length N/m) per segment, both walls averaged.
     pub profile: Vec<(Real, Real)>,
-    /// Fitted stress ratio K (-) and the fit's rms misfit over the saturation (-).
+    /// Fitted stress ratio K (-), Janssen's profile fitted with the saturation fixed.
     pub k: Real,
     /// The fit's rms misfit over the saturation (-).
     pub misfit: Real,
