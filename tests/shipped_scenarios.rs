@@ -102,6 +102,12 @@ fn runs_to_its_walls(file: &str) {
         ),
         Kind::Demo => (scn.duration, "demo: its whole duration"),
     };
+    // A fill's bottom pressure is read over the run's own window (a file may average later,
+    // after its pour has settled).
+    let mut scn = scn;
+    if let (Kind::Fill, Some(p)) = (kind(&scn), scn.pressure.as_mut()) {
+        p.window = (0.0, window);
+    }
     let t0 = std::time::Instant::now();
     let s = run(&scn, window);
     eprintln!(
@@ -175,6 +181,7 @@ scene_tests! {
     fill_q32_a45: "fill_q32_a45.toml",
     fill_q32_a60: "fill_q32_a60.toml",
     incline: "incline.toml",
+    janssen_column: "janssen_column.toml",
     paper_literal_damping: "paper_literal_damping.toml",
     soybean_incline: "soybean_incline.toml",
     zigzag_a30: "zigzag_a30.toml",

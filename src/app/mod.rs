@@ -1,6 +1,6 @@
 //! The application layer: the command line ([`cli`]), the benchmarks ([`bench`],
-//! [`work_precision`]), the
-//! validation studies ([`validate`]), parameter sweeps ([`sweep`]) and PNG figures
+//! [`work_precision`]), the validation studies ([`validate`], its poured Janssen column
+//! [`janssen`]), parameter sweeps ([`sweep`]) and PNG figures
 //! ([`figure`]). Nothing below depends on it.
 //!
 //! The benchmarks, studies, sweeps and figures are the 2-D crate's only: a sweep runs its
@@ -11,6 +11,8 @@ pub mod bench;
 pub mod cli;
 #[cfg(not(dim3))]
 pub mod figure;
+#[cfg(not(dim3))]
+pub mod janssen;
 #[cfg(not(dim3))]
 pub mod sweep;
 #[cfg(not(dim3))]
