@@ -149,7 +149,7 @@ fn silo_rows(quick: bool, progress: bool) -> Vec<Row> {
     let ladder: &[Real] = if quick {
         &[10.0, 27.0]
     } else {
-        &[10.0, 14.0, 20.0, 27.0, 40.0, 54.0]
+        &[5.0, 7.0, 10.0, 14.0, 20.0, 27.0, 40.0, 54.0]
     };
     let seeds: Vec<u64> = if quick {
         (1..=3).collect()
@@ -326,7 +326,8 @@ pub fn plot(rows: &[Row], title: &str) -> Result<crate::app::figure::draw::Canva
                 .iter()
                 .filter(|r| r.case == c && r.integrator == integ.name() && r.rel_error.is_finite())
                 .collect();
-            pts.sort_by(|a, b| a.run_time_s.total_cmp(&b.run_time_s));
+            // In the ladder's order: a zig-zag in x is the timing's noise.
+            pts.sort_by(|a, b| a.steps_per_tc.total_cmp(&b.steps_per_tc));
             if pts.is_empty() {
                 continue;
             }

@@ -128,7 +128,17 @@ where
         .y_label_area_size(64)
         .build_cartesian_2d(x, y)
         .map_err(|e| e.to_string())?;
+    // Log axes label their ticks as 1e-3, 2e-3, ...; linear ones as plotters does.
+    let log_label = |v: &f64| format!("{v:.0e}");
+    let lin_label = |v: &f64| format!("{}", (v * 1e6).round() / 1e6);
+    let label: &dyn Fn(&f64) -> String = if chart.log_axes {
+        &log_label
+    } else {
+        &lin_label
+    };
     ch.configure_mesh()
+        .x_label_formatter(label)
+        .y_label_formatter(label)
         .x_desc(chart.x_desc.as_str())
         .y_desc(chart.y_desc.as_str())
         .label_style(text_style(13))
