@@ -4,7 +4,7 @@
 use super::sums::Sums;
 use super::{PendingKick, UPDATE_BLOCK};
 use crate::integrate::{self, VerletRun};
-use crate::math::{ang_zero, AngVector, Real, Vector};
+use crate::math::{ang_zero, AngVector, Orientation, Real, Vector};
 use crate::parallel::SharedMut;
 use std::ops::Range;
 
@@ -14,7 +14,7 @@ use std::ops::Range;
 pub(crate) struct DriftView {
     pub(crate) x: SharedMut<Vector>,
     pub(crate) v: SharedMut<Vector>,
-    pub(crate) rot: SharedMut<AngVector>,
+    pub(crate) rot: SharedMut<Orientation>,
     pub(crate) om: SharedMut<AngVector>,
     /// Forces (N) and torques (N m), read where no pass is due (else they are added up anew).
     pub(crate) f: SharedMut<Vector>,

@@ -5,7 +5,9 @@
 //! history is keyed by ids, never by slots. In a step the integrator reads and writes `pos`,
 //! `vel`, `rot`, `omega`; the contact loops write `force` and `torque`.
 
-use crate::math::{ang_zero, AngVector, Real, Tangent, Vector, PI, TANGENT_ZERO};
+use crate::math::{
+    ang_zero, orientation_identity, AngVector, Orientation, Real, Tangent, Vector, PI, TANGENT_ZERO,
+};
 use crate::parallel::{SharedMut, Team};
 
 /// Most walls one particle can touch at once (a corner touches two).
@@ -100,8 +102,9 @@ pub struct Particles {
     pub pos: Vec<Vector>,
     /// Velocity (m/s).
     pub vel: Vec<Vector>,
-    /// Rotation (rad): the paper's rotation vector theta, integrated from omega.
-    pub rot: Vec<AngVector>,
+    /// Orientation, integrated from omega: the paper's rotation theta (rad) in 2-D, a unit
+    /// quaternion (body to world) in 3-D.
+    pub rot: Vec<Orientation>,
     /// Angular velocity (rad/s).
     pub omega: Vec<AngVector>,
     /// Total force of the current step (N).
@@ -112,8 +115,8 @@ pub struct Particles {
     pub prev_pos: Vec<Vector>,
     /// Previous-step velocity (m/s), two-step schemes only.
     pub prev_vel: Vec<Vector>,
-    /// Previous-step rotation (rad), two-step schemes only.
-    pub prev_rot: Vec<AngVector>,
+    /// Previous-step orientation, two-step schemes only.
+    pub prev_rot: Vec<Orientation>,
     /// Previous-step angular velocity (rad/s), two-step schemes only.
     pub prev_omega: Vec<AngVector>,
     /// Position at the last neighbour-list build (m), for the Verlet-skin test.
@@ -157,13 +160,13 @@ impl Particles {
         self.inv_inertia.push(1.0 / inertia);
         self.pos.push(p.pos);
         self.vel.push(p.vel);
-        self.rot.push(ang_zero());
+        self.rot.push(orientation_identity());
         self.omega.push(p.omega);
         self.force.push(Vector::zeros());
         self.torque.push(ang_zero());
         self.prev_pos.push(p.pos);
         self.prev_vel.push(p.vel);
-        self.prev_rot.push(ang_zero());
+        self.prev_rot.push(orientation_identity());
         self.prev_omega.push(p.omega);
         self.pos_at_build.push(p.pos);
         self.remove.push(false);

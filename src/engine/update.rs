@@ -4,7 +4,7 @@ use super::sums::Sums;
 use super::UPDATE_BLOCK;
 use crate::engine::particles::Particles;
 use crate::integrate::{self, Integrator, TwoStep, VerletRun};
-use crate::math::{AngVector, Real, Vector, UP};
+use crate::math::{AngVector, Orientation, Real, Vector, UP};
 use crate::parallel::SharedMut;
 use std::ops::Range;
 
@@ -14,11 +14,11 @@ use std::ops::Range;
 pub(crate) struct UpdateView {
     pub(crate) x: SharedMut<Vector>,
     pub(crate) v: SharedMut<Vector>,
-    pub(crate) rot: SharedMut<AngVector>,
+    pub(crate) rot: SharedMut<Orientation>,
     pub(crate) om: SharedMut<AngVector>,
     pub(crate) px: SharedMut<Vector>,
     pub(crate) pv: SharedMut<Vector>,
-    pub(crate) prot: SharedMut<AngVector>,
+    pub(crate) prot: SharedMut<Orientation>,
     pub(crate) pom: SharedMut<AngVector>,
     pub(crate) fo: SharedMut<Vector>,
     pub(crate) to: SharedMut<AngVector>,

@@ -20,7 +20,7 @@
 //! The per-particle update functions here are called from the particle loop of
 //! [`crate::engine::World::step`].
 
-use crate::math::{AngVector, Real, Vector, UP};
+use crate::math::{orientation_turned, AngVector, Orientation, Real, Vector, UP};
 
 /// Time integration scheme.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -147,13 +147,15 @@ impl Integrator {
     }
 }
 
-/// Velocity Verlet, first half: v += a dt/2, x += v dt (same for the rotation).
+/// Velocity Verlet, first half: v += a dt/2, x += v dt; the same for the spin, and the
+/// orientation turned by the half-step spin over dt ([`orientation_turned`]: theta + w dt in
+/// 2-D, the quaternion's exact rotation in 3-D).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn verlet_kick_drift(
     x: &mut Vector,
     v: &mut Vector,
-    rot: &mut AngVector,
+    rot: &mut Orientation,
     omega: &mut AngVector,
     acc: Vector,
     alpha: AngVector,
@@ -162,7 +164,7 @@ pub fn verlet_kick_drift(
     *v += acc * (0.5 * dt);
     *omega += alpha * (0.5 * dt);
     *x += *v * dt;
-    *rot += *omega * dt;
+    *rot = orientation_turned(*rot, *omega, dt);
 }
 
 /// Velocity Verlet, second half: v += a dt/2 with the new acceleration.
@@ -179,8 +181,8 @@ pub struct VerletRun<'a> {
     pub x: &'a mut [Vector],
     /// Velocities (m/s).
     pub v: &'a mut [Vector],
-    /// Rotations (rad).
-    pub rot: &'a mut [AngVector],
+    /// Orientations (an angle (rad) in 2-D, a unit quaternion in 3-D).
+    pub rot: &'a mut [Orientation],
     /// Angular velocities (rad/s).
     pub omega: &'a mut [AngVector],
     /// Forces (N).
@@ -274,7 +276,7 @@ fn kick_drift_body(
         (x, v, rot, om): (
             &mut [Vector],
             &mut [Vector],
-            &mut [AngVector],
+            &mut [Orientation],
             &mut [AngVector],
         ),
         (f, t, im, ii): (&[Vector], &[AngVector], &[Real], &[Real]),
@@ -507,16 +509,16 @@ pub struct TwoStep<'a> {
     pub x: &'a mut Vector,
     /// Velocity w(n) (m/s).
     pub v: &'a mut Vector,
-    /// Rotation (rad).
-    pub rot: &'a mut AngVector,
+    /// Orientation (an angle (rad) in 2-D, a unit quaternion in 3-D).
+    pub rot: &'a mut Orientation,
     /// Angular velocity (rad/s).
     pub omega: &'a mut AngVector,
     /// Position z(n-1) (m).
     pub px: &'a mut Vector,
     /// Velocity w(n-1) (m/s).
     pub pv: &'a mut Vector,
-    /// Rotation at n-1 (rad).
-    pub prot: &'a mut AngVector,
+    /// Orientation at n-1.
+    pub prot: &'a mut Orientation,
     /// Angular velocity at n-1 (rad/s).
     pub pomega: &'a mut AngVector,
 }
@@ -538,7 +540,7 @@ impl Integrator {
             *s.v = v0 + acc * dt;
             *s.omega = w0 + alpha * dt;
             *s.x = x0 + *s.v * dt;
-            *s.rot = r0 + *s.omega * dt;
+            *s.rot = orientation_turned(r0, *s.omega, dt);
         } else {
             // Eq. 25: w(n+1) = w(n-1) + 2 dt P(n).
             *s.v = *s.pv + acc * (2.0 * dt);
@@ -547,12 +549,12 @@ impl Integrator {
                 // Eq. 26 as printed: z(n+1) = z(n-1) + 2 dt w(n+1).
                 Integrator::PaperCentralDifference => {
                     *s.x = *s.px + *s.v * (2.0 * dt);
-                    *s.rot = *s.prot + *s.omega * (2.0 * dt);
+                    *s.rot = orientation_turned(*s.prot, *s.omega, 2.0 * dt);
                 }
                 // Leapfrog: z(n+1) = z(n-1) + 2 dt w(n).
                 _ => {
                     *s.x = *s.px + v0 * (2.0 * dt);
-                    *s.rot = *s.prot + w0 * (2.0 * dt);
+                    *s.rot = orientation_turned(*s.prot, w0, 2.0 * dt);
                 }
             }
         }

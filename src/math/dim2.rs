@@ -18,6 +18,24 @@ pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
     Rotation::new(w * dt) * q
 }
 
+/// A particle's orientation as integrated (rad): in 2-D the angle about z, the paper's
+/// rotation theta (eq. 26 for the angular part), kept as a plain sum so that 2-D runs stay
+/// bitwise as they were.
+pub type Orientation = Real;
+
+/// The orientation of a particle at rest as placed: angle 0 (rad).
+#[inline(always)]
+pub fn orientation_identity() -> Orientation {
+    0.0
+}
+
+/// The orientation `q` turned by the angular velocity `w` (rad/s) held for `dt` (s):
+/// theta + w dt, exact in 2-D (the rotation about z commutes).
+#[inline(always)]
+pub fn orientation_turned(q: Orientation, w: AngVector, dt: Real) -> Orientation {
+    q + w * dt
+}
+
 /// `w x r` for an angular velocity `w` (about z) and a vector `r` in the plane.
 #[inline(always)]
 pub fn ang_cross(w: AngVector, r: &Vector) -> Vector {

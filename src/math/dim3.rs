@@ -21,6 +21,24 @@ pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
     r
 }
 
+/// A particle's orientation as integrated: a unit quaternion (body to world frame).
+pub type Orientation = Rotation;
+
+/// The orientation of a particle as placed: the identity rotation.
+#[inline(always)]
+pub fn orientation_identity() -> Orientation {
+    Rotation::identity()
+}
+
+/// The orientation `q` turned by the angular velocity `w` (rad/s, world frame) held for `dt`
+/// (s): [`rotate_by`], q <- exp((0, w dt / 2)) q, the exact solution over dt of the quaternion
+/// kinematics dq/dt = 1/2 (0, w) q for a constant world-frame w (Allen & Tildesley, Computer
+/// Simulation of Liquids, 2nd ed., sec. 3.3.1), renormalised.
+#[inline(always)]
+pub fn orientation_turned(q: Orientation, w: AngVector, dt: Real) -> Orientation {
+    rotate_by(&q, w, dt)
+}
+
 /// `w x r`.
 #[inline(always)]
 pub fn ang_cross(w: AngVector, r: &Vector) -> Vector {
