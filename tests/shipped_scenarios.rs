@@ -175,6 +175,7 @@ scene_tests! {
     fill_q32_a60: "fill_q32_a60.toml",
     incline: "incline.toml",
     paper_literal_damping: "paper_literal_damping.toml",
+    slot_silo_2d: "slot_silo_2d.toml",
     soybean_incline: "soybean_incline.toml",
     zigzag_a30: "zigzag_a30.toml",
 }
@@ -252,6 +253,7 @@ macro_rules! scene_tests_3d {
 scene_tests_3d! {
     bounce3d: "bounce3d.toml",
     silo3d_small: "silo3d_small.toml",
+    slot_silo: "slot_silo.toml",
 }
 
 #[test]

@@ -19,6 +19,8 @@ pub(crate) mod schema;
 pub mod silo;
 #[cfg(dim3)]
 pub mod silo3d;
+#[cfg(dim3)]
+pub mod slot;
 pub mod time_step;
 
 pub use errors::ScenarioError;

@@ -1,5 +1,6 @@
-//! Reading `[silo]`: the 2-D silo (`width_m`, `outlet_width_m`) or the 3-D one (`diameter_m`,
-//! `outlet_diameter_m`), each refusing the other dimension's keys; then, for both, the height,
+//! Reading `[silo]`: the 2-D silo (`width_m`, `outlet_width_m`), the 3-D round one
+//! (`diameter_m`, `outlet_diameter_m`) or the 3-D slot (`shape = "slot"`: `width_m`, `depth_m`,
+//! `outlet_width_m`), each refusing the others' keys; then, for all, the height,
 //! the hopper angle and its convention, whether the hopper fits under the height, and the
 //! removal depth below the outlet.
 
@@ -9,26 +10,18 @@ use super::schema::SiloSec;
 use super::silo::{AngleFrom, Silo};
 use crate::math::{Real, DIM};
 
-/// The keys of the silo's width and outlet in this dimension, and the other dimension's.
-#[cfg(not(dim3))]
-const KEYS: ([&str; 2], [&str; 2]) = (
-    ["width_m", "outlet_width_m"],
-    ["diameter_m", "outlet_diameter_m"],
-);
-#[cfg(dim3)]
-const KEYS: ([&str; 2], [&str; 2]) = (
-    ["diameter_m", "outlet_diameter_m"],
-    ["width_m", "outlet_width_m"],
-);
-
 /// `[silo]`: the silo, and the removal depth below its outlet (m).
 pub(super) fn silo(cx: &Ctx, s: Option<&SiloSec>) -> Result<(Option<Silo>, Real), ScenarioError> {
     let Some(s) = s else {
         return Ok((None, 0.05));
     };
-    let (width, outlet) = sizes(cx, s)?;
+    let (width, outlet, depth) = sizes(cx, s)?;
     let height = cx.positive("silo.height_m", s.height_m)?;
-    let [w_key, o_key] = KEYS.0;
+    let (w_key, o_key) = if DIM == 2 || depth.is_some() {
+        ("width_m", "outlet_width_m")
+    } else {
+        ("diameter_m", "outlet_diameter_m")
+    };
     if outlet >= width {
         let what = if DIM == 2 { "narrower" } else { "smaller" };
         return Err(cx.err(
@@ -53,7 +46,7 @@ pub(super) fn silo(cx: &Ctx, s: Option<&SiloSec>) -> Result<(Option<Silo>, Real)
             format!("must be at least 0 (a flat bottom) and below 90 degrees, got {a}"),
         ));
     }
-    let silo = make(width, height, a, angle_from, outlet);
+    let silo = make(width, height, a, angle_from, outlet, depth);
     if silo.hopper_height() >= height {
         return Err(cx.err(
             "silo.hopper_angle_deg",
@@ -70,39 +63,66 @@ pub(super) fn silo(cx: &Ctx, s: Option<&SiloSec>) -> Result<(Option<Silo>, Real)
     Ok((Some(silo), removal))
 }
 
-/// The silo's width (2-D) or diameter (3-D) and its outlet's (m), from this dimension's keys.
-fn sizes(cx: &Ctx, s: &SiloSec) -> Result<(Real, Real), ScenarioError> {
-    #[cfg(not(dim3))]
-    let (mine, theirs) = (
-        [s.width_m, s.outlet_width_m],
-        [s.diameter_m, s.outlet_diameter_m],
-    );
-    #[cfg(dim3)]
-    let (mine, theirs) = (
-        [s.diameter_m, s.outlet_diameter_m],
-        [s.width_m, s.outlet_width_m],
-    );
-    let (keys, other) = KEYS;
-    let shape = if DIM == 2 {
-        "a 2-D silo is a bin of width `width_m` over a hopper to an outlet of width `outlet_width_m` (m)"
-    } else {
-        "a 3-D silo is a cylinder of diameter `diameter_m` over a conical hopper to a round outlet of diameter `outlet_diameter_m` (m)"
+/// The silo's width (2-D, slot) or diameter (3-D) and its outlet's (m), and the slot's depth
+/// (m; `None` for the other shapes), from the keys of its shape.
+fn sizes(cx: &Ctx, s: &SiloSec) -> Result<(Real, Real, Option<Real>), ScenarioError> {
+    const BIN: &str = "a 2-D silo is a bin of width `width_m` over a hopper to an outlet of width `outlet_width_m` (m)";
+    const ROUND: &str = "a 3-D silo is a cylinder of diameter `diameter_m` over a conical hopper to a round outlet of diameter `outlet_diameter_m` (m), or with `shape = \"slot\"` a slot silo";
+    const SLOT: &str = "a slot silo (`shape = \"slot\"`) is a bin of width `width_m` between a front and a back wall `depth_m` apart, over a hopper to a slot outlet of width `outlet_width_m` (m)";
+    let slot = match (s.shape.as_deref(), DIM) {
+        (None, _) | (Some("round"), 3) => false,
+        (Some("slot"), 3) => true,
+        (Some(o), 3) => {
+            return Err(cx.err(
+                "silo.shape",
+                format!("\"{o}\": use \"round\" (the default) or \"slot\""),
+            ))
+        }
+        (Some(_), _) => {
+            return Err(cx.err(
+                "silo.shape",
+                format!("a 2-D silo has one shape, leave `shape` out: {BIN}"),
+            ))
+        }
     };
-    if let Some(k) = (0..2).find(|&k| theirs[k].is_some()) {
+    let (w, ow, dp) = (
+        ("width_m", s.width_m),
+        ("outlet_width_m", s.outlet_width_m),
+        ("depth_m", s.depth_m),
+    );
+    let (d, od) = (
+        ("diameter_m", s.diameter_m),
+        ("outlet_diameter_m", s.outlet_diameter_m),
+    );
+    // This shape's keys (width, outlet, depth) and the keys it refuses.
+    let (mine, theirs, shape) = match (DIM, slot) {
+        (2, _) => ([w, ow, ("", None)], [d, od, dp], BIN),
+        (_, false) => ([d, od, ("", None)], [w, ow, dp], ROUND),
+        _ => ([w, ow, dp], [d, od, ("", None)], SLOT),
+    };
+    if let Some((k, _)) = theirs.iter().find(|(k, v)| !k.is_empty() && v.is_some()) {
         return Err(cx.err(
-            &format!("silo.{}", other[k]),
-            format!("is a key of {}-D silos: {shape}", 5 - DIM),
+            &format!("silo.{k}"),
+            format!("is not a key of this silo: {shape}"),
         ));
     }
-    let read = |k: usize| match mine[k] {
-        Some(v) => cx.positive(&format!("silo.{}", keys[k]), v),
-        None => Err(cx.err("silo", format!("needs `{}` (m): {shape}", keys[k]))),
+    let read = |(k, v): (&str, Option<Real>)| match v {
+        Some(v) => cx.positive(&format!("silo.{k}"), v),
+        None => Err(cx.err("silo", format!("needs `{k}` (m): {shape}"))),
     };
-    Ok((read(0)?, read(1)?))
+    let depth = if slot { Some(read(mine[2])?) } else { None };
+    Ok((read(mine[0])?, read(mine[1])?, depth))
 }
 
-/// The silo of these sizes (m) and hopper angle (degrees).
-fn make(span: Real, height: Real, angle: Real, from: AngleFrom, outlet: Real) -> Silo {
+/// The silo of these sizes (m) and hopper angle (degrees): in 3-D a slot when it has a depth.
+fn make(
+    span: Real,
+    height: Real,
+    angle: Real,
+    from: AngleFrom,
+    outlet: Real,
+    _depth: Option<Real>,
+) -> Silo {
     #[cfg(not(dim3))]
     return Silo {
         width: span,
@@ -113,10 +133,11 @@ fn make(span: Real, height: Real, angle: Real, from: AngleFrom, outlet: Real) ->
     };
     #[cfg(dim3)]
     Silo {
-        diameter: span,
+        span,
         height,
         hopper_angle_deg: angle,
         angle_from: from,
-        outlet_diameter: outlet,
+        outlet,
+        depth: _depth,
     }
 }

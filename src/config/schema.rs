@@ -107,14 +107,18 @@ impl<'de> Deserialize<'de> for DtSec {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct SiloSec {
-    /// Inner width (m), 2-D.
+    /// `"round"` (default) or `"slot"`, 3-D.
+    pub(crate) shape: Option<String>,
+    /// Inner width (m), 2-D and the 3-D slot.
     pub(crate) width_m: Option<Real>,
+    /// Depth between the slot's front and back walls (m), 3-D slot.
+    pub(crate) depth_m: Option<Real>,
     /// Inner diameter of the cylinder (m), 3-D.
     pub(crate) diameter_m: Option<Real>,
     pub(crate) height_m: Real,
     pub(crate) hopper_angle_deg: Real,
     pub(crate) angle_from: Option<String>,
-    /// Outlet width (m), 2-D.
+    /// Outlet width (m), 2-D and the 3-D slot.
     pub(crate) outlet_width_m: Option<Real>,
     /// Outlet diameter (m), 3-D.
     pub(crate) outlet_diameter_m: Option<Real>,

@@ -1,5 +1,6 @@
 //! The 3-D silo: a vertical cylinder of diameter D over a conical hopper that ends at a round
-//! outlet of diameter d, closed by a gate disc until the discharge starts.
+//! outlet of diameter d, closed by a gate disc until the discharge starts; or, given a depth,
+//! the slot silo of [`super::slot`] (the same fields, read as its width and its outlet's).
 //!
 //! Coordinates (m): the silo's axis is the z axis (x = y = 0), z up; the outlet is the disc of
 //! radius d/2 at z = 0, so z = 0 is the outlet plane, as y = 0 is in 2-D. The height H is
@@ -22,16 +23,18 @@ use crate::walls::Wall;
 /// The silo's shape.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Silo {
-    /// Inner diameter D of the cylinder (m).
-    pub diameter: Real,
+    /// Inner diameter D of the cylinder, or the slot silo's width W along x (m).
+    pub span: Real,
     /// Height H from the outlet plane to the top of the cylinder (m).
     pub height: Real,
     /// Hopper angle as given (degrees).
     pub hopper_angle_deg: Real,
     /// Convention of the angle.
     pub angle_from: AngleFrom,
-    /// Outlet diameter d (m).
-    pub outlet_diameter: Real,
+    /// Outlet diameter d, or the slot's width along x (m).
+    pub outlet: Real,
+    /// The slot silo's depth between its front and back walls (m); `None` for the round silo.
+    pub depth: Option<Real>,
 }
 
 /// Names of the silo's walls, in the order [`Silo::walls`] returns them.
@@ -49,17 +52,17 @@ impl Silo {
 
     /// Height h of the hopper above the outlet plane (m): (D - d)/2 tan(slope).
     pub fn hopper_height(&self) -> Real {
-        0.5 * (self.diameter - self.outlet_diameter) * self.slope().tan()
+        0.5 * (self.span - self.outlet) * self.slope().tan()
     }
 
-    /// Radius of the cylinder, D/2 (m).
+    /// Radius of the cylinder, D/2, or half the slot silo's width (m).
     pub fn radius(&self) -> Real {
-        0.5 * self.diameter
+        0.5 * self.span
     }
 
-    /// Radius of the outlet, d/2 (m).
+    /// Radius of the outlet, d/2, or half the slot's width (m).
     pub fn outlet_radius(&self) -> Real {
-        0.5 * self.outlet_diameter
+        0.5 * self.outlet
     }
 
     /// The silo's inside across its axis along x (m): from -D/2 to D/2 (the bands where beans
@@ -68,16 +71,19 @@ impl Silo {
         (-self.radius(), self.radius())
     }
 
-    /// Its width across the axis, D (m).
+    /// Its width across the axis, D or W (m).
     pub fn span(&self) -> Real {
-        self.diameter
+        self.span
     }
 
     /// The walls: the hopper (a cone from the outlet's rim to the cylinder, or a flat annulus),
     /// the cylinder above it, and the gate disc over the outlet (last). The cone's and the
     /// cylinder's coordinate `s` is the height above their lower ends; the gate's and an
-    /// annulus's the radius.
+    /// annulus's the radius. A slot silo's walls are [`super::slot::walls`].
     pub fn walls(&self) -> Vec<Wall> {
+        if let Some(depth) = self.depth {
+            return super::slot::walls(self, depth);
+        }
         let (h, o) = (self.hopper_height(), Vector::zeros());
         let (r0, r) = (self.outlet_radius(), self.radius());
         let hopper = if h > 0.0 {
@@ -96,8 +102,11 @@ impl Silo {
     /// `clearance` (m) between its surface and every wall: above the gate and below the top by
     /// r + clearance, that far inside the cylinder, and that far above the hopper's generator
     /// line in its meridian plane (z cos(slope) - (rho - d/2) sin(slope), its distance above
-    /// the line, at least r + clearance).
+    /// the line, at least r + clearance). A slot silo's inside is [`super::slot::contains`].
     pub fn contains(&self, x: &Vector, r: Real, clearance: Real) -> bool {
+        if let Some(depth) = self.depth {
+            return super::slot::contains(self, depth, x, r, clearance);
+        }
         let c = r + clearance;
         let q = radial(&Vector::zeros(), x);
         if q.z < c || q.z > self.height - c || q.rho > self.radius() - c {
@@ -115,11 +124,12 @@ mod tests {
 
     fn silo(angle: Real) -> Silo {
         Silo {
-            diameter: 0.1,
+            span: 0.1,
             height: 0.2,
             hopper_angle_deg: angle,
             angle_from: AngleFrom::Horizontal,
-            outlet_diameter: 0.03,
+            outlet: 0.03,
+            depth: None,
         }
     }
 

@@ -11,6 +11,8 @@ use crate::math::{
 };
 use crate::parallel::SharedMut;
 use crate::walls::forces::{WallForce, WallLog};
+#[cfg(dim3)]
+use crate::walls::WallHit;
 use crate::walls::WallPart;
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -249,6 +251,22 @@ pub(crate) fn wall_contacts(
                 }
             }
             if skip {
+                continue;
+            }
+        }
+        // The same rule for a rectangle's edge (3-D) that lies on another wall, as a hopper
+        // plane's lower edge lies on the gate's and its upper one on the side wall's: a bean
+        // touching that wall's face near the edge feels the face only (else a flat bottom's
+        // joint, or a shallow hopper's, would push twice).
+        #[cfg(dim3)]
+        if h.part == WallPart::Edge {
+            let pt = x - h.n * h.dist;
+            let on_a_face = |&(b, hb): &(usize, Option<WallHit>)| {
+                b != w
+                    && hb.is_some_and(|hb| hb.part == WallPart::Face)
+                    && walls[b].closest(&pt).dist < 1e-9
+            };
+            if hits[..nh].iter().any(on_a_face) {
                 continue;
             }
         }
