@@ -136,6 +136,10 @@ fn the_reader_names_what_does_not_make_a_3d_silo() {
     ));
     assert_eq!(e.key, "particles.fill.method", "{e}");
     assert!(e.message.contains("3-D"), "{e}");
-    let e = err(&format!("{SMALL}[arch]\ndetect = true\n"));
+    // Arch detection needs an outlet that opens.
+    let e = err(&format!(
+        "{SMALL}[discharge]\nmode = \"closed\"\n[arch]\ndetect = true\n"
+    ));
     assert_eq!(e.key, "arch.detect", "{e}");
+    assert!(e.message.contains("opens"), "{e}");
 }

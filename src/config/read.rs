@@ -583,12 +583,6 @@ fn arch(
         }
         return Ok(None);
     }
-    if DIM == 3 {
-        if a.is_some_and(|a| a.detect == Some(true)) {
-            return Err(cx.err("arch.detect", "arch detection over a round outlet is not available in 3-D yet: leave `[arch]` out (the summary's discharge series shows a clog)"));
-        }
-        return Ok(None);
-    }
     let d = ArchSettings::default();
     let Some(a) = a else {
         return Ok(Some(d));

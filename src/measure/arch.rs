@@ -10,11 +10,19 @@
 //! added from the lowest upwards into a union-find until one touching the left wall and one
 //! touching the right wall join; the height reached is the lowest spanning height, and the
 //! shortest path (in particles) between the two walls among particles not above it is the arch.
+//!
+//! In 3-D the outlet is a round hole or a slot and the arch a dome, found by
+//! [`super::dome::find_chain`] (beans resting on the outlet's walls that leave no way down);
+//! the detector's states and events are the same.
 
 use crate::engine::particles::Particles;
 use crate::math::{Real, Vector};
+#[cfg(not(dim3))]
 use crate::walls::Wall;
 use serde::Serialize;
+
+#[cfg(dim3)]
+pub use super::dome::{find_chain, Hole, Outlet};
 
 /// Settings of the detector.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +46,7 @@ impl Default for ArchSettings {
 }
 
 /// The outlet the detector watches.
+#[cfg(not(dim3))]
 #[derive(Clone, Debug)]
 pub struct Outlet {
     /// Left lip (m).
@@ -50,6 +59,7 @@ pub struct Outlet {
     pub right_wall: Wall,
 }
 
+#[cfg(not(dim3))]
 impl Outlet {
     /// Outlet width (m).
     pub fn width(&self) -> Real {
@@ -68,14 +78,16 @@ impl Outlet {
     }
 }
 
-/// A chain spanning the outlet.
+/// A chain spanning the outlet (in 3-D a dome over it).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Chain {
-    /// Particle ids, from the left wall to the right wall.
+    /// Particle ids, from the left wall to the right wall (in 3-D by angle about the outlet's
+    /// centre).
     pub ids: Vec<u32>,
     /// Centres (m), in chain order.
-    pub points: Vec<[Real; 2]>,
-    /// Horizontal span between the outermost centres (m).
+    pub points: Vec<Vector>,
+    /// Horizontal span between the outermost centres (m): in 3-D the largest horizontal
+    /// distance between two of them.
     pub span_m: Real,
     /// Height of the highest centre above the outlet plane (m).
     pub height_m: Real,
@@ -83,6 +95,7 @@ pub struct Chain {
 
 /// Finds the lowest chain of touching particles from `left_wall` to `right_wall` near the
 /// outlet, by geometry alone (centres closer than r_i + r_j + tol; wall distance below r + tol).
+#[cfg(not(dim3))]
 pub fn find_chain(p: &Particles, outlet: &Outlet, tol: Real) -> Option<Chain> {
     let idx: Vec<usize> = (0..p.len()).filter(|&i| outlet.near(&p.pos[i])).collect();
     let k = idx.len();
@@ -178,7 +191,7 @@ pub fn find_chain(p: &Particles, outlet: &Outlet, tol: Real) -> Option<Chain> {
     let base = outlet.centre().y;
     Some(Chain {
         ids: path.iter().map(|&a| p.id[idx[a]]).collect(),
-        points: pts.iter().map(|q| [q.x, q.y]).collect(),
+        points: pts.clone(),
         span_m: span,
         height_m: pts
             .iter()
@@ -198,7 +211,7 @@ pub struct ArchEvent {
     pub t_broken: Option<Real>,
     /// Particles in the chain.
     pub n_particles: usize,
-    /// Horizontal span (m).
+    /// Horizontal span (m): in 3-D the largest horizontal distance between two of its centres.
     pub span_m: Real,
     /// Height of its highest centre above the outlet (m).
     pub height_m: Real,

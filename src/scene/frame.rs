@@ -36,10 +36,7 @@ pub fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
     let chain = sc.arch.as_ref().and_then(|a| a.chain());
     let (arch_points, arch_radii) = match chain {
         Some(c) => (
-            c.points
-                .iter()
-                .map(|q| [q[0] as f32, q[1] as f32, 0.0])
-                .collect(),
+            c.points.iter().map(project).collect(),
             c.ids
                 .iter()
                 .map(|&id| w.nl.slot_of(id).map_or(0.003, |s| p.radius[s]) as f32)

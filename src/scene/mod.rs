@@ -42,13 +42,14 @@ use crate::engine::World;
 use crate::math::in_plane;
 use crate::math::{along_up, Real};
 use crate::measure::arch::ArchDetector;
-#[cfg(not(dim3))]
 use crate::measure::arch::Outlet;
 use crate::measure::pressure::WallPressure;
 use crate::scene::boundary::OpenBoundaries;
 use crate::scene::inflow::{Band, Inflow};
 use crate::scene::outflow::Outflow;
 use crate::scene::strata::Strata;
+#[cfg(dim3)]
+use crate::{math::Vector, measure::arch::Hole};
 use gate::Gate;
 use saved::check_state_placement;
 use settle::Settle;
@@ -160,9 +161,43 @@ pub fn setup(scn: &Scenario) -> Scene {
             .collect();
         WallPressure::new(&w, walls, pc.segments, pc.thickness_m, pc.window)
     });
-    // (The reader gives no arch settings in 3-D.)
+    // In 3-D a round hole under the hopper, or the slot between the two hopper planes.
     #[cfg(dim3)]
-    let arch = None;
+    let arch = match (scn.arch, silo) {
+        (Some(settings), Some(s)) => {
+            let (hole, names): (_, &[&str]) = match s.depth {
+                None => (
+                    Hole::Round {
+                        radius: s.outlet_radius(),
+                    },
+                    &["hopper"],
+                ),
+                Some(depth) => (
+                    Hole::Slot {
+                        half_x: s.outlet_radius(),
+                        half_y: 0.5 * depth,
+                    },
+                    &["left_hopper", "right_hopper"],
+                ),
+            };
+            let walls: Option<Vec<_>> = names
+                .iter()
+                .map(|n| w.walls.find(n).map(|k| w.walls.list[k].clone()))
+                .collect();
+            walls.map(|walls| {
+                ArchDetector::new(
+                    Outlet {
+                        centre: Vector::zeros(),
+                        hole,
+                        walls,
+                    },
+                    settings,
+                    0.0,
+                )
+            })
+        }
+        _ => None,
+    };
     #[cfg(not(dim3))]
     let arch = match (scn.arch, silo) {
         (Some(settings), Some(s)) => {
