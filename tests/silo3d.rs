@@ -132,10 +132,10 @@ fn the_reader_names_what_does_not_make_a_3d_silo() {
     assert!(e.message.contains("do not fit"), "{e}");
     let e = err(&SMALL.replace(
         "method = \"lattice\"\nsettle_s = 0.1",
-        "method = \"inflow\"\nrate_ml_s = 10",
+        "method = \"inflow\"\nrate_ml_s = 10\ninlet_diameter_m = 0.2",
     ));
-    assert_eq!(e.key, "particles.fill.method", "{e}");
-    assert!(e.message.contains("3-D"), "{e}");
+    assert_eq!(e.key, "particles.fill.inlet_diameter_m", "{e}");
+    assert!(e.message.contains("fit"), "{e}");
     // Arch detection needs an outlet that opens.
     let e = err(&format!(
         "{SMALL}[discharge]\nmode = \"closed\"\n[arch]\ndetect = true\n"

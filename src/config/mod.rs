@@ -52,8 +52,12 @@ pub enum FillMethod {
     Inflow {
         /// Volume rate (ml/s).
         rate_ml_s: Real,
-        /// Width of the inlet, centred over the silo (m).
+        /// Width of the inlet, centred over the silo (m): in 3-D along x, or the round
+        /// inlet's diameter.
         inlet_width_m: Real,
+        /// In 3-D the rectangular inlet's extent along y (m), centred on the axis; `None`: a
+        /// round inlet (3-D), the width across (2-D).
+        inlet_depth_m: Option<Real>,
         /// Downward speed of entering particles (m/s).
         inlet_speed_m_s: Real,
     },

@@ -303,6 +303,111 @@ fn particles(
     Ok((density, mass_model, Some(fill)))
 }
 
+/// The inflow's inlet, centred over the silo: its width (m) and, in 3-D, its extent along y
+/// (m) for a rectangle (`inlet_width_m`, `inlet_depth_m`), or `None` for a round one
+/// (`inlet_diameter_m`). Without keys it is the silo's top: a width in 2-D, a round inlet of
+/// the round silo's diameter, the slot silo's width and depth. It must span two of the largest
+/// beans each way and fit the silo.
+fn inlet_of(
+    cx: &Ctx,
+    f: &FillSec,
+    s: &Silo,
+    dmax: Real,
+) -> Result<(Real, Option<Real>), ScenarioError> {
+    let key = |k: &str| format!("particles.fill.{k}");
+    let read = |k: &str, v: Option<Real>| v.map(|v| cx.positive(&key(k), v)).transpose();
+    let (w, dia, dep) = (
+        read("inlet_width_m", f.inlet_width_m)?,
+        read("inlet_diameter_m", f.inlet_diameter_m)?,
+        read("inlet_depth_m", f.inlet_depth_m)?,
+    );
+    if DIM == 2 {
+        if let Some(k) = [("inlet_diameter_m", dia), ("inlet_depth_m", dep)]
+            .iter()
+            .find_map(|(k, v)| v.map(|_| k))
+        {
+            return Err(cx.err(
+                &key(k),
+                "is a key of 3-D inlets: a 2-D inlet is a width across the top, `inlet_width_m`",
+            ));
+        }
+        let inlet = w.unwrap_or(s.span());
+        if inlet > s.span() || inlet < 2.0 * dmax {
+            return Err(cx.err(
+                &key("inlet_width_m"),
+                format!(
+                    "must be between two particle diameters ({:.4} m) and the silo width ({} m)",
+                    2.0 * dmax,
+                    s.span()
+                ),
+            ));
+        }
+        return Ok((inlet, None));
+    }
+    #[cfg(dim3)]
+    {
+        let small = |k: &str, v: Real| {
+            Err(cx.err(
+                &key(k),
+                format!(
+                    "{v} m: must span at least two of the largest particles ({:.4} m)",
+                    2.0 * dmax
+                ),
+            ))
+        };
+        if dia.is_some() && (w.is_some() || dep.is_some()) {
+            return Err(cx.err(
+                &key("inlet_diameter_m"),
+                "a round inlet has a diameter only: give `inlet_diameter_m`, or `inlet_width_m` and `inlet_depth_m` for a rectangle",
+            ));
+        }
+        // The default inlet, and the rectangle's (half width, half depth) that fit the silo.
+        let (width, depth) = match (dia, w, dep, s.depth) {
+            (Some(d), ..) => (d, None),
+            (None, None, None, None) => (s.span(), None),
+            (None, w, d, Some(slot)) => (w.unwrap_or(s.span()), Some(d.unwrap_or(slot))),
+            (None, Some(w), Some(d), None) => (w, Some(d)),
+            (None, ..) => {
+                return Err(cx.err(
+                    &key("inlet_width_m"),
+                    "a rectangular inlet needs both `inlet_width_m` (along x) and `inlet_depth_m` (along y); a round one `inlet_diameter_m`",
+                ))
+            }
+        };
+        let width_key = if depth.is_some() {
+            "inlet_width_m"
+        } else {
+            "inlet_diameter_m"
+        };
+        if width < 2.0 * dmax {
+            return small(width_key, width);
+        }
+        if let Some(d) = depth.filter(|&d| d < 2.0 * dmax) {
+            return small("inlet_depth_m", d);
+        }
+        let fits = match (depth, s.depth) {
+            (None, None) => width <= s.span(),
+            (Some(d), None) => width.hypot(d) <= s.span(),
+            (None, Some(slot)) => width <= s.span().min(slot),
+            (Some(d), Some(slot)) => width <= s.span() && d <= slot,
+        };
+        if !fits {
+            return Err(cx.err(
+                &key(width_key),
+                format!(
+                    "the inlet ({width} m{}) does not fit the silo's top ({} m{}): make it smaller",
+                    depth.map_or(String::new(), |d| format!(" x {d} m")),
+                    s.span(),
+                    s.depth.map_or(String::new(), |d| format!(" x {d} m")),
+                ),
+            ));
+        }
+        Ok((width, depth))
+    }
+    #[cfg(not(dim3))]
+    unreachable!("2-D returned above")
+}
+
 /// `[particles.fill]`: a settling lattice, an inflow at a volume rate, or a saved state.
 fn fill_method(
     cx: &Ctx,
@@ -330,10 +435,6 @@ fn fill_method(
                 settle_damping,
             })
         }
-        "inflow" if DIM == 3 => Err(cx.err(
-            "particles.fill.method",
-            "an inflow fill is not available in 3-D yet: use method = \"lattice\" (a lattice that settles) or \"state\"",
-        )),
         "inflow" => {
             let unused = [
                 ("settle_s", f.settle_s.is_some()),
@@ -344,17 +445,12 @@ fn fill_method(
             let rate = f
                 .rate_ml_s
                 .ok_or_else(|| cx.err(sec, "method = \"inflow\" needs `rate_ml_s` (ml/s)"))?;
-            let inlet = match f.inlet_width_m {
-                Some(w) => cx.positive("particles.fill.inlet_width_m", w)?,
-                None => s.span(),
-            };
             let dmax = classes.iter().map(|c| c.diameter).fold(0.0, Real::max);
-            if inlet > s.span() || inlet < 2.0 * dmax {
-                return Err(cx.err("particles.fill.inlet_width_m", format!("must be between two particle diameters ({:.4} m) and the silo width ({} m)", 2.0 * dmax, s.span())));
-            }
+            let (inlet, depth) = inlet_of(cx, &f, s, dmax)?;
             Ok(FillMethod::Inflow {
                 rate_ml_s: cx.positive("particles.fill.rate_ml_s", rate)?,
                 inlet_width_m: inlet,
+                inlet_depth_m: depth,
                 inlet_speed_m_s: cx.non_negative(
                     "particles.fill.inlet_speed_m_s",
                     f.inlet_speed_m_s.unwrap_or(0.0),

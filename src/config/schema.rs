@@ -153,6 +153,10 @@ pub(crate) struct FillSec {
     pub(crate) settle_damping: Option<DampingSec>,
     pub(crate) rate_ml_s: Option<Real>,
     pub(crate) inlet_width_m: Option<Real>,
+    /// The round inlet's diameter (m), 3-D.
+    pub(crate) inlet_diameter_m: Option<Real>,
+    /// The rectangular inlet's extent along y (m), 3-D.
+    pub(crate) inlet_depth_m: Option<Real>,
     pub(crate) inlet_speed_m_s: Option<Real>,
     pub(crate) state_file: Option<String>,
 }

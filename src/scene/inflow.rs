@@ -20,7 +20,8 @@ use crate::walls::Walls;
 const ATTEMPTS: usize = 30;
 
 /// A rectangle where particles are inserted (m): x across and y up in 2-D; in 3-D it lies in
-/// the vertical x-z plane through the origin ([`in_plane`]), y its height.
+/// the vertical x-z plane through the origin ([`in_plane`]), y its height, unless its
+/// [`Cross`] section gives it a depth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Band {
     /// Left edge (m).
@@ -31,6 +32,24 @@ pub struct Band {
     pub y0: Real,
     /// Top (m).
     pub y1: Real,
+    /// Its horizontal section.
+    pub cross: Cross,
+}
+
+/// The horizontal section of a [`Band`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cross {
+    /// The segment x0..x1 (in 3-D in the x-z plane through the origin, y = 0).
+    Plane,
+    /// 3-D: the disc about the z axis whose diameter is x0..x1 (a round inlet).
+    #[cfg(dim3)]
+    Round,
+    /// 3-D: the rectangle x0..x1 by |y| <= `half_depth` (m) (a rectangular inlet).
+    #[cfg(dim3)]
+    Rect {
+        /// Half its extent along y (m).
+        half_depth: Real,
+    },
 }
 
 /// A free position for a particle of radius `r` in `band`, if one is found in `ATTEMPTS` tries.
@@ -47,7 +66,24 @@ pub fn find_free_spot(
     for _ in 0..ATTEMPTS {
         let x = band.x0 + r + (band.x1 - band.x0 - 2.0 * r) * rng.uniform();
         let y = band.y0 + r + (band.y1 - band.y0 - 2.0 * r).max(0.0) * rng.uniform();
-        let c = in_plane(x, y);
+        let c = match band.cross {
+            Cross::Plane => in_plane(x, y),
+            // A point of the square about the axis, kept inside the disc (r from its rim).
+            #[cfg(dim3)]
+            Cross::Round => {
+                let h = 0.5 * (band.x1 - band.x0) - r;
+                let d = h * (2.0 * rng.uniform() - 1.0);
+                let x = x - 0.5 * (band.x0 + band.x1);
+                if x.hypot(d) > h {
+                    continue;
+                }
+                Vector::new(x + 0.5 * (band.x0 + band.x1), d, y)
+            }
+            #[cfg(dim3)]
+            Cross::Rect { half_depth } => {
+                Vector::new(x, (half_depth - r) * (2.0 * rng.uniform() - 1.0), y)
+            }
+        };
         let free = p.pos.iter().zip(&p.radius).all(|(q, &rq)| {
             let dy = q[UP] - y;
             dy.abs() >= r + rmax || (q - c).norm_squared() >= (r + rq) * (r + rq)

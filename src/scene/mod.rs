@@ -45,7 +45,7 @@ use crate::measure::arch::ArchDetector;
 use crate::measure::arch::Outlet;
 use crate::measure::pressure::WallPressure;
 use crate::scene::boundary::OpenBoundaries;
-use crate::scene::inflow::{Band, Inflow};
+use crate::scene::inflow::{Band, Cross, Inflow};
 use crate::scene::outflow::Outflow;
 use crate::scene::strata::Strata;
 #[cfg(dim3)]
@@ -74,6 +74,23 @@ pub struct Scene {
     pub boundaries: OpenBoundaries,
 }
 
+/// The section of an inflow's band: a rectangle `depth` (m) deep along y, else a round
+/// inlet in 3-D, the width across in 2-D.
+fn inlet_cross(depth: Option<Real>) -> Cross {
+    #[cfg(dim3)]
+    return match depth {
+        Some(d) => Cross::Rect {
+            half_depth: 0.5 * d,
+        },
+        None => Cross::Round,
+    };
+    #[cfg(not(dim3))]
+    {
+        let _ = depth;
+        Cross::Plane
+    }
+}
+
 /// Builds the scene of a scenario: the world (adjusted for settling), the processes it needs
 /// (settling, gate, strata, inflow, outflow) and the pressure measurement.
 pub fn setup(scn: &Scenario) -> Scene {
@@ -100,6 +117,7 @@ pub fn setup(scn: &Scenario) -> Scene {
             FillMethod::Inflow {
                 rate_ml_s,
                 inlet_width_m,
+                inlet_depth_m,
                 inlet_speed_m_s,
             } => {
                 let s = silo.expect("validated: a fill has a silo");
@@ -111,6 +129,7 @@ pub fn setup(scn: &Scenario) -> Scene {
                     x1: c + 0.5 * inlet_width_m,
                     y0: s.height - 10.0 * dmax,
                     y1: s.height - 0.5 * dmax,
+                    cross: inlet_cross(*inlet_depth_m),
                 };
                 procs.push(Box::new(Inflow::new(
                     rate_ml_s * 1e-6,
@@ -146,6 +165,7 @@ pub fn setup(scn: &Scenario) -> Scene {
                 x1,
                 y0: s.height - 3.0 * dmax,
                 y1: s.height - 0.5 * dmax,
+                cross: Cross::Plane,
             },
             scn.density,
             scn.mass_model,
