@@ -1,6 +1,7 @@
 //! The 3-D orientation, a unit quaternion integrated from the spin: a free sphere spun at a
 //! constant omega (no gravity, no contact) turns by |omega| t about omega / |omega| in every
-//! integrator (the exact rotation, Allen & Tildesley sec. 3.3.1), and a run of colliding,
+//! integrator (the exact rotation, Allen & Tildesley sec. 3.3.1), one turn agrees with the
+//! exponential map for small and large angles (series and trigonometric branches), and a run of colliding,
 //! spinning spheres saved through JSON continues bitwise, orientations included.
 
 extern crate siloflow3d as siloflow;
@@ -127,5 +128,21 @@ fn colliding_spheres_resume_bitwise_with_their_orientations() {
         assert_eq!(pa.pos[i], pb.pos[i], "slot {i}");
         assert_eq!(pa.omega[i], pb.omega[i], "slot {i}");
         assert_eq!(pa.rot[i], pb.rot[i], "slot {i}");
+    }
+}
+
+#[test]
+fn one_turn_is_the_exponential_map_for_small_and_large_angles() {
+    let q0 = Rotation::from_scaled_axis(Vector::new(0.3, -1.1, 0.7));
+    for theta in [1e-9, 1e-5, 3e-3, 9.9e-3, 1.01e-2, 0.2, 2.5] {
+        let w = Vector::new(1.0, 2.0, -2.0) / 3.0 * theta / 1e-3;
+        let q = siloflow::math::rotate_by(&q0, w, 1e-3);
+        let exact = Rotation::from_scaled_axis(w * 1e-3) * q0;
+        assert!(
+            q.angle_to(&exact) < 1e-15,
+            "{theta} rad: {}",
+            q.angle_to(&exact)
+        );
+        assert!((q.quaternion().norm() - 1.0).abs() < 1e-15, "{theta} rad");
     }
 }

@@ -283,21 +283,20 @@ fn kick_drift_body(
         (g, dt): (Vector, Real),
         (g0, dt0): (Vector, Real),
     ) {
+        // [`verlet_kick_drift`], its orientation turned in a loop of its own: the same
+        // operations on each particle, but the linear loop stays free of the 3-D quaternion's
+        // (which kept it from vectorising).
         for k in 0..x.len() {
             if BEFORE {
                 verlet_kick(&mut v[k], &mut om[k], f[k] * im[k] + g0, t[k] * ii[k], dt0);
             }
             let acc = f[k] * im[k] + g;
             let alpha = t[k] * ii[k];
-            verlet_kick_drift(
-                &mut x[k],
-                &mut v[k],
-                &mut rot[k],
-                &mut om[k],
-                acc,
-                alpha,
-                dt,
-            );
+            verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
+            x[k] += v[k] * dt;
+        }
+        for k in 0..x.len() {
+            rot[k] = orientation_turned(rot[k], om[k], dt);
         }
     }
     let (state, forces) = ((&mut *x, &mut *v, &mut *rot, &mut *om), (f, t, im, ii));

@@ -14,11 +14,38 @@ pub type Rotation = nalgebra::UnitQuaternion<Real>;
 /// The orientation `q` turned by the angular velocity `w` (rad/s, in the world frame) held for
 /// `dt` (s): the exponential map, the exact rotation by |w| dt about w / |w|, applied after `q`
 /// (renormalised, so a long run keeps a unit quaternion).
+///
+/// The turn is the quaternion (cos(theta/2), sin(theta/2) u) for the angle theta = |w| dt
+/// about u = w / |w|; below theta = 0.01 rad (a step's turn) its cosine and sin(theta/2)/theta
+/// are their Taylor series to (theta/2)^6, whose next terms are below 1e-23 of them: the same
+/// rotation to rounding, without the sine, cosine and square root of every particle's step.
 #[inline(always)]
 pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
-    let mut r = Rotation::from_scaled_axis(w * dt) * q;
-    r.renormalize();
-    r
+    let v = w * dt;
+    let t2 = v.norm_squared();
+    let (c, s) = if t2 < 1e-4 {
+        let h = 0.25 * t2;
+        (
+            1.0 - h * (0.5 - h * (1.0 / 24.0 - h / 720.0)),
+            0.5 * (1.0 - h * (1.0 / 6.0 - h * (1.0 / 120.0 - h / 5040.0))),
+        )
+    } else {
+        let t = t2.sqrt();
+        ((0.5 * t).cos(), (0.5 * t).sin() / t)
+    };
+    // The Hamilton product (c, s v) q, written out.
+    let (a, b) = (
+        q.quaternion(),
+        nalgebra::Vector3::new(v.x * s, v.y * s, v.z * s),
+    );
+    let (qw, qv) = (a.w, a.imag());
+    let w = c * qw - b.dot(&qv);
+    let u = qv * c + b * qw + b.cross(&qv);
+    // Back onto the unit sphere: one Newton step of 1 / sqrt(n2) about 1, exact to rounding
+    // for the n2 = 1 + O(1e-16) a unit product has.
+    let n2 = w * w + u.norm_squared();
+    let k = 0.5 * (3.0 - n2);
+    Rotation::new_unchecked(nalgebra::Quaternion::new(w * k, u.x * k, u.y * k, u.z * k))
 }
 
 /// A particle's orientation as integrated: a unit quaternion (body to world frame).
