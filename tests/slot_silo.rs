@@ -1,8 +1,9 @@
 //! The 3-D slot silo (`[silo] shape = "slot"`): its walls match its keys, the reader refuses
 //! what does not make one (naming the key and the fix), a bean resting on the joint of two
 //! coplanar rectangles (a flat bottom's gate and hopper) feels one contact, its overlap
-//! m g / k_n (statics), a settled slot's walls carry its beans' weight, and the shipped slot
-//! and its 2-D twin hold the same bean mass per metre of depth.
+//! m g / k_n (statics), a settled slot's walls carry its beans' weight, a slot saved after
+//! its gate opened resumes bitwise from the file (orientations included), and the shipped slot and its 2-D
+//! twin hold the same bean mass per metre of depth.
 
 extern crate siloflow3d as siloflow;
 
@@ -249,4 +250,38 @@ fn the_shipped_slot_and_its_2d_twin_hold_the_same_mass_per_metre_of_depth() {
         (per_m3 / per_m2 - 1.0).abs() < 0.01,
         "{per_m3} kg/m in 3-D, {per_m2} kg/m in 2-D"
     );
+}
+
+#[test]
+fn a_slot_saved_after_its_gate_opened_resumes_bitwise() {
+    let src = SLOT
+        .replace("mode = \"closed\"", "mode = \"varied\"")
+        .replace("settle_s = 0.25", "settle_s = 0.1");
+    let s = Scenario::from_str(&src, "t").unwrap_or_else(|e| panic!("{e}"));
+    let mut a = scene::setup(&s);
+    while a.world.time < 0.03 {
+        a.step();
+    }
+    let dir = std::env::temp_dir().join(format!("siloflow-slot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("slot.state.json");
+    a.save_state("t").write(&path).unwrap();
+    let saved = scene::SavedState::read(&path).unwrap();
+    for _ in 0..4000 {
+        a.step();
+    }
+    let mut b = scene::setup(&s);
+    b.load_state(saved).unwrap();
+    for _ in 0..4000 {
+        b.step();
+    }
+    let (pa, pb) = (&a.world.particles, &b.world.particles);
+    assert!(pa.rot.iter().any(|q| q.angle() > 0.01), "the beans turned");
+    assert_eq!(pa.id, pb.id);
+    for i in 0..pa.len() {
+        assert_eq!(pa.pos[i], pb.pos[i], "slot {i}");
+        assert_eq!(pa.omega[i], pb.omega[i], "slot {i}");
+        assert_eq!(pa.rot[i], pb.rot[i], "slot {i}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
