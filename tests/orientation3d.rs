@@ -1,8 +1,8 @@
 //! The 3-D orientation, a unit quaternion integrated from the spin: a free sphere spun at a
 //! constant omega (no gravity, no contact) turns by |omega| t about omega / |omega| in every
 //! integrator (the exact rotation, Allen & Tildesley sec. 3.3.1), one turn agrees with the
-//! exponential map for small and large angles (series and trigonometric branches), and a run of colliding,
-//! spinning spheres saved through JSON continues bitwise, orientations included.
+//! exponential map for small and large angles (series and trigonometric branches), and a run
+//! of colliding, spinning spheres saved through JSON continues bitwise, orientations included.
 
 extern crate siloflow3d as siloflow;
 

@@ -1,9 +1,9 @@
 //! The 3-D slot silo (`[silo] shape = "slot"`): its walls match its keys, the reader refuses
 //! what does not make one (naming the key and the fix), a bean resting on the joint of two
 //! coplanar rectangles (a flat bottom's gate and hopper) feels one contact, its overlap
-//! m g / k_n (statics), a settled slot's walls carry its beans' weight, a slot saved after
-//! its gate opened resumes bitwise from the file (orientations included), and the shipped slot and its 2-D
-//! twin hold the same bean mass per metre of depth.
+//! m g / k_n (statics), a settled slot's walls carry its beans' weight, a slot saved after its
+//! gate opened resumes bitwise from the file (orientations included), and the shipped slot
+//! and its 2-D twin hold the same bean mass per metre of depth.
 
 extern crate siloflow3d as siloflow;
 
