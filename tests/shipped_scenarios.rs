@@ -183,6 +183,7 @@ scene_tests! {
     incline: "incline.toml",
     janssen_column: "janssen_column.toml",
     paper_literal_damping: "paper_literal_damping.toml",
+    slot_silo_2d: "slot_silo_2d.toml",
     soybean_incline: "soybean_incline.toml",
     zigzag_a30: "zigzag_a30.toml",
 }
@@ -261,6 +262,7 @@ scene_tests_3d! {
     bounce3d: "bounce3d.toml",
     silo3d_constant: "silo3d_constant.toml",
     silo3d_small: "silo3d_small.toml",
+    slot_silo: "slot_silo.toml",
 }
 
 #[test]

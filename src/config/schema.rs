@@ -108,14 +108,18 @@ impl<'de> Deserialize<'de> for DtSec {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct SiloSec {
-    /// Inner width (m), 2-D.
+    /// `"round"` (default) or `"slot"`, 3-D.
+    pub(crate) shape: Option<String>,
+    /// Inner width (m), 2-D and the 3-D slot.
     pub(crate) width_m: Option<Real>,
+    /// Depth between the slot's front and back walls (m), 3-D slot.
+    pub(crate) depth_m: Option<Real>,
     /// Inner diameter of the cylinder (m), 3-D.
     pub(crate) diameter_m: Option<Real>,
     pub(crate) height_m: Real,
     pub(crate) hopper_angle_deg: Real,
     pub(crate) angle_from: Option<String>,
-    /// Outlet width (m), 2-D.
+    /// Outlet width (m), 2-D and the 3-D slot.
     pub(crate) outlet_width_m: Option<Real>,
     /// Outlet diameter (m), 3-D.
     pub(crate) outlet_diameter_m: Option<Real>,
@@ -152,6 +156,10 @@ pub(crate) struct FillSec {
     pub(crate) settle_damping: Option<DampingSec>,
     pub(crate) rate_ml_s: Option<Real>,
     pub(crate) inlet_width_m: Option<Real>,
+    /// The round inlet's diameter (m), 3-D.
+    pub(crate) inlet_diameter_m: Option<Real>,
+    /// The rectangular inlet's extent along y (m), 3-D.
+    pub(crate) inlet_depth_m: Option<Real>,
     pub(crate) inlet_speed_m_s: Option<Real>,
     pub(crate) state_file: Option<String>,
 }

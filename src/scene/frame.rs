@@ -1,7 +1,7 @@
 //! The snapshot of a scene sent to the recorder at each output frame.
 
 use crate::io::snapshot::{Frame, OutletView};
-use crate::math::{project, Real, DIM};
+use crate::math::{project, Real};
 
 use super::Scene;
 
@@ -47,10 +47,7 @@ pub fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
     let chain = sc.arch.as_ref().and_then(|a| a.chain());
     let (arch_points, arch_radii) = match chain {
         Some(c) => (
-            c.points
-                .iter()
-                .map(|q| [q[0] as f32, q[1] as f32, 0.0])
-                .collect(),
+            c.points.iter().map(project).collect(),
             c.ids
                 .iter()
                 .map(|&id| w.nl.slot_of(id).map_or(0.003, |s| p.radius[s]) as f32)
@@ -82,13 +79,22 @@ pub fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
     }
 }
 
-/// The outlet close-up of a 2-D scene whose outlet an arch detector watches.
+/// The outlet close-up of a 2-D scene whose outlet an arch detector watches (a 3-D scene shows
+/// its mid-plane slice instead).
 pub fn outlet_view(sc: &Scene) -> Option<OutletView> {
-    let a = sc.arch.as_ref().filter(|_| DIM == 2)?;
-    let c = project(&((a.outlet.left + a.outlet.right) * 0.5));
-    Some(OutletView {
-        centre: c,
-        width: a.outlet.width() as f32,
-        rest_speed_m_s: a.settings.rest_speed_m_s as f32,
-    })
+    #[cfg(dim3)]
+    {
+        let _ = sc;
+        None
+    }
+    #[cfg(not(dim3))]
+    {
+        let a = sc.arch.as_ref()?;
+        let c = project(&((a.outlet.left + a.outlet.right) * 0.5));
+        Some(OutletView {
+            centre: c,
+            width: a.outlet.width() as f32,
+            rest_speed_m_s: a.settings.rest_speed_m_s as f32,
+        })
+    }
 }

@@ -42,13 +42,14 @@ use crate::engine::World;
 use crate::math::in_plane;
 use crate::math::{along_up, Real};
 use crate::measure::arch::ArchDetector;
-#[cfg(not(dim3))]
 use crate::measure::arch::Outlet;
 use crate::measure::pressure::WallPressure;
 use crate::scene::boundary::OpenBoundaries;
-use crate::scene::inflow::{Band, Inflow};
+use crate::scene::inflow::{Band, Cross, Inflow};
 use crate::scene::outflow::Outflow;
 use crate::scene::strata::Strata;
+#[cfg(dim3)]
+use crate::{math::Vector, measure::arch::Hole};
 use gate::Gate;
 use saved::check_state_placement;
 use settle::Settle;
@@ -71,6 +72,23 @@ pub struct Scene {
     pub overlap_mark_ratio: Option<Real>,
     /// Where beans may leave the scene, and what becomes of them.
     pub boundaries: OpenBoundaries,
+}
+
+/// The section of an inflow's band: a rectangle `depth` (m) deep along y, else a round
+/// inlet in 3-D, the width across in 2-D.
+fn inlet_cross(depth: Option<Real>) -> Cross {
+    #[cfg(dim3)]
+    return match depth {
+        Some(d) => Cross::Rect {
+            half_depth: 0.5 * d,
+        },
+        None => Cross::Round,
+    };
+    #[cfg(not(dim3))]
+    {
+        let _ = depth;
+        Cross::Plane
+    }
 }
 
 /// Builds the scene of a scenario: the world (adjusted for settling), the processes it needs
@@ -99,6 +117,7 @@ pub fn setup(scn: &Scenario) -> Scene {
             FillMethod::Inflow {
                 rate_ml_s,
                 inlet_width_m,
+                inlet_depth_m,
                 inlet_speed_m_s,
             } => {
                 let s = silo.expect("validated: a fill has a silo");
@@ -110,6 +129,7 @@ pub fn setup(scn: &Scenario) -> Scene {
                     x1: c + 0.5 * inlet_width_m,
                     y0: s.height - 10.0 * dmax,
                     y1: s.height - 0.5 * dmax,
+                    cross: inlet_cross(*inlet_depth_m),
                 };
                 procs.push(Box::new(Inflow::new(
                     rate_ml_s * 1e-6,
@@ -145,6 +165,7 @@ pub fn setup(scn: &Scenario) -> Scene {
                 x1,
                 y0: s.height - 3.0 * dmax,
                 y1: s.height - 0.5 * dmax,
+                cross: Cross::Plane,
             },
             scn.density,
             scn.mass_model,
@@ -160,9 +181,43 @@ pub fn setup(scn: &Scenario) -> Scene {
             .collect();
         WallPressure::new(&w, walls, pc.segments, pc.thickness_m, pc.window)
     });
-    // (The reader gives no arch settings in 3-D.)
+    // In 3-D a round hole under the hopper, or the slot between the two hopper planes.
     #[cfg(dim3)]
-    let arch = None;
+    let arch = match (scn.arch, silo) {
+        (Some(settings), Some(s)) => {
+            let (hole, names): (_, &[&str]) = match s.depth {
+                None => (
+                    Hole::Round {
+                        radius: s.outlet_radius(),
+                    },
+                    &["hopper"],
+                ),
+                Some(depth) => (
+                    Hole::Slot {
+                        half_x: s.outlet_radius(),
+                        half_y: 0.5 * depth,
+                    },
+                    &["left_hopper", "right_hopper"],
+                ),
+            };
+            let walls: Option<Vec<_>> = names
+                .iter()
+                .map(|n| w.walls.find(n).map(|k| w.walls.list[k].clone()))
+                .collect();
+            walls.map(|walls| {
+                ArchDetector::new(
+                    Outlet {
+                        centre: Vector::zeros(),
+                        hole,
+                        walls,
+                    },
+                    settings,
+                    0.0,
+                )
+            })
+        }
+        _ => None,
+    };
     #[cfg(not(dim3))]
     let arch = match (scn.arch, silo) {
         (Some(settings), Some(s)) => {
