@@ -5,7 +5,9 @@
 //! `soybean_incline.toml` (a bean rests below the rolling-friction angle, tan(theta) = mu_r,
 //! and rolls at 5/7 g (sin(theta) - mu_r cos(theta)) above it); `clog_teaching.toml` (some 60
 //! beans run out, then an arch forms over the outlet within a second and holds);
-//! `silo3d_constant.toml` (every discharged bean is put back at the top).
+//! `silo3d_constant.toml` (every discharged bean is put back at the top), `silo3d_arching.toml`
+//! (a dome within a second, that holds) and `silo3d_fill.toml` (beans delivered at its volume
+//! rate).
 
 extern crate siloflow2d as siloflow;
 
@@ -291,21 +293,7 @@ fn clog_teaching_clogs_within_a_second_and_stays_clogged() {
 
 #[test]
 fn silo3d_constant_puts_every_discharged_bean_back() {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/silo3d_constant.toml");
-    let scn = siloflow3d::config::Scenario::from_path(&p).unwrap();
-    let (tx, rx) = crossbeam_channel::unbounded();
-    drop(rx);
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let opts = siloflow3d::scene::RunOptions {
-        duration: Some(0.4),
-        threads: 1,
-        stop: &stop,
-        progress: false,
-        max_overlap_ratio: 0.5,
-    };
-    let start = siloflow3d::scene::StartFrom::default();
-    let s = siloflow3d::scene::run(&scn, &opts, &start, &tx).unwrap();
-    assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
+    let s = run3d("silo3d_constant.toml", Some(0.4));
     assert!(s.discharged > 100, "{} discharged in 0.4 s", s.discharged);
     // A bean that waits for room at the top is out of the silo for a moment.
     let waiting = s.discharged - s.reinserted;
@@ -317,4 +305,63 @@ fn silo3d_constant_puts_every_discharged_bean_back() {
     );
     assert_eq!(s.particles_initial, 1000);
     assert_eq!(s.particles_final + waiting, 1000);
+}
+
+/// A 3-D scene's summary after `duration` s (None: its own), on one thread, unrecorded.
+fn run3d(file: &str, duration: Option<Real>) -> siloflow3d::io::summary::Summary {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
+    let scn = siloflow3d::config::Scenario::from_path(&p).unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    drop(rx);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let opts = siloflow3d::scene::RunOptions {
+        duration,
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    let start = siloflow3d::scene::StartFrom::default();
+    let s = siloflow3d::scene::run(&scn, &opts, &start, &tx).unwrap();
+    assert_eq!(s.status, "completed", "{file}: {:?}", s.stop_reason);
+    s
+}
+
+#[test]
+fn silo3d_arching_domes_within_a_second_and_holds() {
+    let s = run3d("silo3d_arching.toml", None);
+    assert_eq!(s.arch_events.len(), 1, "one dome: {:?}", s.arch_events);
+    let a = &s.arch_events[0];
+    assert!(a.t_formed < 1.0, "the dome formed at {} s", a.t_formed);
+    assert!(a.t_broken.is_none(), "and broke at {:?} s", a.t_broken);
+    // Resting beans spanning the 0.021 m hole: several, their centres wider apart than it.
+    assert!(
+        a.n_particles >= 3 && a.span_m > 0.021,
+        "{} beans spanning {} m",
+        a.n_particles,
+        a.span_m
+    );
+    assert!(s.discharged < 100, "{} ran out first", s.discharged);
+}
+
+#[test]
+fn silo3d_fill_delivers_beans_at_its_volume_rate() {
+    let s = run3d("silo3d_fill.toml", Some(1.0));
+    // 60 ml/s for 1 s; the beans' volumes (spheres), inserted while the owed volume covers one.
+    let v = |d: Real| 4.0 / 3.0 * std::f64::consts::PI * (d / 2.0).powi(3);
+    let (vs, vl) = (v(0.006), v(0.0075));
+    let owed = 60e-6 * 1.0;
+    // The count's bounds: all small (the most beans) or all large (the fewest), minus one.
+    let (lo, hi) = ((owed / vl).floor() - 1.0, (owed / vs).ceil() + 1.0);
+    let n = s.inserted as Real;
+    assert!(lo <= n && n <= hi, "{n} beans in 1 s, expected {lo}..{hi}");
+    // With the mix's mean volume (47 % small by count), within a few beans of Q t / v_mean.
+    let mean = 0.47 * vs + 0.53 * vl;
+    assert!(
+        (n - owed / mean).abs() < 0.1 * owed / mean,
+        "{n} beans against {} from the mean volume",
+        owed / mean
+    );
 }

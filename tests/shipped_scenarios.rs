@@ -199,7 +199,14 @@ fn runs_in_3d(file: &str) {
         rep.is_stable(),
         "{file}: `siloflow run` refuses it as unstable:\n{rep}"
     );
-    let window = match scn.silo {
+    let inflow = matches!(
+        scn.fill.as_ref().map(|f| &f.method),
+        Some(siloflow3d::config::FillMethod::Inflow { .. })
+    );
+    // A 3-D fill: long enough for its first beans to fall from the top to the outlet plane
+    // (free fall from rest over the silo's height and back: 3 x sqrt(2 h / g)).
+    let window = match &scn.silo {
+        Some(silo) if inflow => (3.0 * (2.0 * silo.height / 9.81).sqrt()).min(scn.duration),
         Some(_) => DISCHARGE_WINDOW_S.min(scn.duration),
         None => scn.duration,
     };
@@ -236,7 +243,15 @@ fn runs_in_3d(file: &str) {
         "{file}: ran {} s",
         s.sim_time_s
     );
-    if scn.silo.is_some() {
+    if scn.silo.is_some() && inflow {
+        // The first beans reached the bottom: the hopper carried them.
+        let p = s.bottom_wall_mean_normal_pressure_pa.unwrap_or(0.0);
+        assert!(
+            s.inserted > 0 && p > 0.0,
+            "{file}: inserted {}, bottom pressure {p} Pa",
+            s.inserted
+        );
+    } else if scn.silo.is_some() {
         assert!(
             s.discharged > 0,
             "{file}: no bean went through the outlet in {window} s"
@@ -260,7 +275,9 @@ macro_rules! scene_tests_3d {
 
 scene_tests_3d! {
     bounce3d: "bounce3d.toml",
+    silo3d_arching: "silo3d_arching.toml",
     silo3d_constant: "silo3d_constant.toml",
+    silo3d_fill: "silo3d_fill.toml",
     silo3d_small: "silo3d_small.toml",
     slot_silo: "slot_silo.toml",
 }

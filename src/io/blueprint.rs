@@ -90,7 +90,7 @@ fn layout(scene: &SceneInfo) -> Layout {
     let mut shares = vec![2.0];
     if scene.dimension == 3 {
         cols.push(
-            Spatial2DView::new("mid-plane slice: beans within a diameter of the plane y = mid")
+            Spatial2DView::new("mid-plane slice: beans within a diameter of the plane; dome red")
                 .with_origin("slice")
                 .into(),
         );

@@ -283,6 +283,9 @@ impl Logger {
             if f.arch_points.is_empty() {
                 if self.arch_drawn {
                     self.rec.log("silo/arch", &rerun::Clear::recursive())?;
+                    if self.slice.is_some() {
+                        self.rec.log("slice/arch", &rerun::Clear::recursive())?;
+                    }
                     self.arch_drawn = false;
                 }
             } else {
@@ -305,6 +308,15 @@ impl Logger {
                     false,
                     DRAW_MARKS,
                 )?;
+                if self.slice.is_some() {
+                    // The dome inside a 3-D heap: its beans projected onto the slice, above
+                    // the slice's own beans.
+                    let p = rerun::Points2D::new(f.arch_points.iter().map(|p| [p[0], -p[2]]))
+                        .with_radii(f.arch_radii.iter().map(|r| r * 1.1))
+                        .with_colors([[220, 30, 30, 255]])
+                        .with_draw_order(DRAW_MARKS);
+                    self.rec.log("slice/arch", &p)?;
+                }
                 self.arch_drawn = true;
             }
         }
