@@ -179,9 +179,46 @@ scene_tests! {
     zigzag_a30: "zigzag_a30.toml",
 }
 
+/// Above this many beans a 3-D silo is a benchmark scene (`bench_reference3d.toml`): its test
+/// runs it until its first beans have crossed the outlet plane, not for the whole window.
+const BENCH_BEANS_3D: usize = 5_000;
+
+/// The time (s) for a bean of the largest class resting on the gate to fall from rest until
+/// its centre, r above the outlet plane, is below it: z = r - g t^2 / 2 = 0, so
+/// t = sqrt(2 r / g); plus 20 % for the beans above it that press on it or hold it back.
+fn first_crossing_time(scn: &siloflow3d::config::Scenario) -> Real {
+    let r = scn
+        .fill
+        .as_ref()
+        .map(|f| {
+            f.classes
+                .iter()
+                .map(|c| 0.5 * c.diameter)
+                .fold(0.0, Real::max)
+        })
+        .unwrap_or(0.0);
+    1.2 * (2.0 * r / -scn.gravity.z).sqrt()
+}
+
+/// The beans of a saved state whose centres are below the outlet plane (z < 0), those marked
+/// for removal left out.
+fn below_outlet(state: &Path) -> usize {
+    let text = std::fs::read_to_string(state).expect("the saved state");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("a state is JSON");
+    let p = &v["world"]["particles"];
+    let (pos, removed) = (
+        p["pos"].as_array().expect("positions"),
+        p["remove"].as_array().expect("removal marks"),
+    );
+    pos.iter()
+        .zip(removed)
+        .filter(|(x, r)| x[2].as_f64().expect("a number") < 0.0 && !r.as_bool().unwrap_or(false))
+        .count()
+}
+
 /// A 3-D scene (`dimension = 3`) on the 3-D engine, on one thread: a silo through its gate
-/// opening until beans have gone through the outlet (as a 2-D discharge), a demo for its whole
-/// duration.
+/// opening until beans have gone through the outlet (as a 2-D discharge; a benchmark scene
+/// until its first beans have crossed the outlet plane), a demo for its whole duration.
 fn runs_in_3d(file: &str) {
     use siloflow3d::config::Scenario as Scenario3;
     let scn = Scenario3::from_path(&path(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
@@ -190,7 +227,13 @@ fn runs_in_3d(file: &str) {
         rep.is_stable(),
         "{file}: `siloflow run` refuses it as unstable:\n{rep}"
     );
+    let beans: usize = scn
+        .fill
+        .as_ref()
+        .map(|f| f.classes.iter().map(|c| c.count).sum())
+        .unwrap_or(0);
     let window = match scn.silo {
+        Some(_) if beans > BENCH_BEANS_3D => first_crossing_time(&scn),
         Some(_) => DISCHARGE_WINDOW_S.min(scn.duration),
         None => scn.duration,
     };
@@ -204,11 +247,21 @@ fn runs_in_3d(file: &str) {
         progress: false,
         max_overlap_ratio: 0.5,
     };
-    let start = siloflow3d::scene::StartFrom::default();
+    let state = std::env::temp_dir().join(format!(
+        "siloflow-shipped-{}-{}.state.json",
+        std::process::id(),
+        file
+    ));
+    let start = siloflow3d::scene::StartFrom {
+        save_state: Some(state.clone()),
+        ..Default::default()
+    };
     let t0 = std::time::Instant::now();
     let s = siloflow3d::scene::run(&scn, &opts, &start, &tx).expect("the run starts");
+    let below = below_outlet(&state);
+    let _ = std::fs::remove_file(&state);
     eprintln!(
-        "{file}: 3-D, {window:.3} s simulated after t = 0 (+{:.2} s settling) in {:.1} s wall; {} discharged, {} lost over an open boundary",
+        "{file}: 3-D, {window:.3} s simulated after t = 0 (+{:.2} s settling) in {:.1} s wall; {} discharged, {below} below the outlet plane, {} lost over an open boundary",
         s.settle_time_s,
         t0.elapsed().as_secs_f64(),
         s.discharged,
@@ -229,9 +282,18 @@ fn runs_in_3d(file: &str) {
     );
     if scn.silo.is_some() {
         assert!(
-            s.discharged > 0,
+            s.discharged + below > 0,
             "{file}: no bean went through the outlet in {window} s"
         );
+        // Long enough for the first beans to fall on to the removal depth (from rest at the
+        // outlet plane, sqrt(2 depth / g)): some were removed and counted.
+        let fall = (2.0 * scn.removal_depth / -scn.gravity.z).sqrt();
+        if window > first_crossing_time(&scn) + fall {
+            assert!(
+                s.discharged > 0,
+                "{file}: no bean fell to the removal depth in {window} s"
+            );
+        }
     }
 }
 
@@ -250,6 +312,7 @@ macro_rules! scene_tests_3d {
 }
 
 scene_tests_3d! {
+    bench_reference3d: "bench_reference3d.toml",
     bounce3d: "bounce3d.toml",
     silo3d_small: "silo3d_small.toml",
 }
