@@ -231,7 +231,27 @@ pub fn verlet_kick_drift_run(
             // SAFETY: the CPU has AVX2.
             return unsafe { avx2::kick_drift(r, x_ref, g, dt, limit2, before) };
         }
+        #[cfg(dim3)]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { kick_drift_avx2(r, x_ref, g, dt, limit2, before) };
+        }
     }
+    kick_drift_body(r, x_ref, g, dt, limit2, before)
+}
+
+/// The 3-D kick-drift compiled for AVX2 (no fused multiply-add: the same operations, so the
+/// same bits as [`kick_drift_body`] without it).
+#[cfg(all(target_arch = "x86_64", dim3))]
+#[target_feature(enable = "avx2")]
+unsafe fn kick_drift_avx2(
+    r: VerletRun,
+    x_ref: &[Vector],
+    g: Vector,
+    dt: Real,
+    limit2: Real,
+    before: Option<(Vector, Real)>,
+) -> DriftReport {
     kick_drift_body(r, x_ref, g, dt, limit2, before)
 }
 
