@@ -19,6 +19,7 @@ scn=scenarios/bench_reference3d.toml
 cargo build --release --quiet
 bin=target/release/siloflow
 out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
 # STEPS steps of the scene's dt after the gate opens.
 dur=$(python3 -c "print($STEPS * 5.2711e-6)")
 # Settle (and cache) the fill once, so the timed runs start from the settled state.
