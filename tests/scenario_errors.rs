@@ -82,6 +82,32 @@ fn dt_auto_meets_the_accuracy_target_and_the_stability_limit() {
 }
 
 #[test]
+fn dt_auto_with_the_spread_target_takes_its_steps_per_contact_and_refuses_both() {
+    let spread = siloflow::config::time_step::SPREAD_STEPS_PER_CONTACT;
+    let s = Scenario::from_str(
+        &GOOD.replace("dt_s = 5e-6", "dt_s = \"auto\"\nauto_accuracy = \"spread\""),
+        "t",
+    )
+    .unwrap();
+    let rep = siloflow::config::check::check(&s);
+    let want = (rep.min_contact_time / spread).min(0.5 * rep.stable_dt.unwrap());
+    assert!((s.dt - want).abs() < 1e-18, "{} against {want}", s.dt);
+    for (extra, says) in [
+        (
+            "auto_accuracy = \"spread\"\nauto_steps_per_contact = 20",
+            "drop auto_steps_per_contact",
+        ),
+        ("auto_accuracy = \"coarse\"", "\"fine\""),
+    ] {
+        let e = err(&GOOD.replace("dt_s = 5e-6", &format!("dt_s = \"auto\"\n{extra}")));
+        assert_eq!(e.key, "time.auto_accuracy", "{e}");
+        assert!(e.message.contains(says), "{e}");
+    }
+    let e = err(&GOOD.replace("dt_s = 5e-6", "dt_s = 5e-6\nauto_accuracy = \"spread\""));
+    assert_eq!(e.key, "time.dt_s", "{e}");
+}
+
+#[test]
 fn negative_size_is_refused() {
     let e = err(&GOOD.replace("diameter_m = 0.006", "diameter_m = -0.006"));
     assert_eq!(e.key, "particles.classes.0.diameter_m");
