@@ -11,8 +11,8 @@
 //!   deviation of one reference run, relative, i.e. how far one realisation of the flow is from
 //!   another. An error inside the spread cannot be told from the flow's chaos.
 //!
-//! The largest dt whose silo errors all stay inside the spread (at that dt and every finer one)
-//! is what `dt_s = "auto"` with `auto_accuracy = "spread"` uses
+//! The largest dt whose silo errors all stay inside the spread (at that dt and every finer one;
+//! an error counts as inside when, less one standard error, it is at most the spread) is what `dt_s = "auto"` with `auto_accuracy = "spread"` uses
 //! ([`crate::config::time_step::SPREAD_STEPS_PER_CONTACT`]).
 //! Results: `work-precision.csv`, `.md` and `.png` (drawn by [`crate::app::figure::plot`]).
 
@@ -212,6 +212,12 @@ fn silo_rows(quick: bool, progress: bool) -> Vec<Row> {
     rows
 }
 
+/// Whether a silo case's error cannot be told from the flow's chaos: its error, one standard
+/// error lower (the seeds' means are themselves chaotic), is inside the spread of one run.
+pub fn inside_spread(r: &Row) -> bool {
+    r.rel_error - r.err_bar <= r.spread
+}
+
 /// Per integrator, the smallest t_c/dt of the silo ladder from which on (it and every finer
 /// step) both silo errors stay inside the spread; None if not even the finest does.
 pub fn largest_dt_within_spread(rows: &[Row]) -> Vec<(&'static str, Option<Real>)> {
@@ -230,7 +236,7 @@ pub fn largest_dt_within_spread(rows: &[Row]) -> Vec<(&'static str, Option<Real>
             let inside = silo
                 .iter()
                 .filter(|r| r.steps_per_tc == s)
-                .all(|r| r.rel_error <= r.spread);
+                .all(|r| inside_spread(r));
             if !inside {
                 break;
             }
@@ -272,7 +278,7 @@ pub fn to_markdown(rows: &[Row], header: &str) -> String {
     let tc_min = bench::silo_min_contact_time();
     let _ = writeln!(
         s,
-        "\n## The largest dt inside the seed-to-seed spread\n\nThe smallest t_c/dt (shortest contact t_c = {tc_min:.4e} s; the paper's dt 5.2711e-6 s is t_c/{:.1}) from which on both silo errors stay inside the spread of one run:\n\n| integrator | t_c/dt | dt (s) |\n|---|---|---|",
+        "\n## The largest dt inside the seed-to-seed spread\n\nThe smallest t_c/dt (shortest contact t_c = {tc_min:.4e} s; the paper's dt 5.2711e-6 s is t_c/{:.1}) from which on both silo errors stay inside the spread of one run (the error less one standard error at most the spread):\n\n| integrator | t_c/dt | dt (s) |\n|---|---|---|",
         tc_min / 5.2711e-6
     );
     for (name, best) in largest_dt_within_spread(rows) {

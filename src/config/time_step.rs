@@ -10,8 +10,10 @@ use crate::math::Real;
 /// Steps per shortest contact time of the largest dt whose errors on a silo's discharge and
 /// hopper pressures stay inside the seed-to-seed spread of the flow, for velocity Verlet: the
 /// value `siloflow bench work-precision` measures (`work-precision.md`, "The largest dt inside
-/// the seed-to-seed spread"), used by `auto_accuracy = "spread"`.
-pub const SPREAD_STEPS_PER_CONTACT: Real = 14.0;
+/// the seed-to-seed spread": the coarsest step of its ladder, t_c/5), used by
+/// `auto_accuracy = "spread"`. The stability cap (`auto_stability_fraction`, half the stable
+/// step, about t_c/5.6 on Table 1's contacts) binds before it.
+pub const SPREAD_STEPS_PER_CONTACT: Real = 5.0;
 use super::fields::Ctx;
 use super::{Scenario, ScenarioError};
 
