@@ -93,6 +93,24 @@ pub struct Chain {
     pub height_m: Real,
 }
 
+/// The contact graph of the particles `idx`: for each, the positions in `idx` of those whose
+/// centres are closer than r_i + r_j + `tol` (m). Shared by the 2-D chain and the 3-D dome.
+pub(crate) fn contact_graph(p: &Particles, idx: &[usize], tol: Real) -> Vec<Vec<usize>> {
+    let k = idx.len();
+    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); k];
+    for a in 0..k {
+        for b in a + 1..k {
+            let (i, j) = (idx[a], idx[b]);
+            let cut = p.radius[i] + p.radius[j] + tol;
+            if (p.pos[i] - p.pos[j]).norm_squared() < cut * cut {
+                adj[a].push(b);
+                adj[b].push(a);
+            }
+        }
+    }
+    adj
+}
+
 /// Finds the lowest chain of touching particles from `left_wall` to `right_wall` near the
 /// outlet, by geometry alone (centres closer than r_i + r_j + tol; wall distance below r + tol).
 #[cfg(not(dim3))]
@@ -108,17 +126,7 @@ pub fn find_chain(p: &Particles, outlet: &Outlet, tol: Real) -> Option<Chain> {
         .iter()
         .map(|&i| touches(&outlet.right_wall, i))
         .collect();
-    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); k];
-    for a in 0..k {
-        for b in a + 1..k {
-            let (i, j) = (idx[a], idx[b]);
-            let cut = p.radius[i] + p.radius[j] + tol;
-            if (p.pos[i] - p.pos[j]).norm_squared() < cut * cut {
-                adj[a].push(b);
-                adj[b].push(a);
-            }
-        }
-    }
+    let adj = contact_graph(p, &idx, tol);
     // Add nodes from the lowest up; stop when a left- and a right-touching node connect.
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| p.pos[idx[a]].y.total_cmp(&p.pos[idx[b]].y).then(a.cmp(&b)));

@@ -130,17 +130,7 @@ pub fn find_chain(p: &Particles, outlet: &Outlet, tol: Real) -> Option<Chain> {
         })
         .collect();
     let all = if nw == 32 { u32::MAX } else { (1 << nw) - 1 };
-    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); k];
-    for a in 0..k {
-        for b in a + 1..k {
-            let (i, j) = (idx[a], idx[b]);
-            let cut = p.radius[i] + p.radius[j] + tol;
-            if (p.pos[i] - p.pos[j]).norm_squared() < cut * cut {
-                adj[a].push(b);
-                adj[b].push(a);
-            }
-        }
-    }
+    let adj = super::arch::contact_graph(p, &idx, tol);
     // The ways down each bean's shadow covers (its centre above the outlet plane).
     let shadow = |a: usize| -> Vec<usize> {
         let (x, r) = (p.pos[idx[a]], p.radius[idx[a]]);
