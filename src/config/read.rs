@@ -714,6 +714,10 @@ fn arch(
             .map(|v| cx.positive("arch.rest_speed_m_s", v))
             .transpose()?
             .unwrap_or(d.rest_speed_m_s),
+        stop_when_held_s: a
+            .stop_when_held_s
+            .map(|v| cx.positive("arch.stop_when_held_s", v))
+            .transpose()?,
         ..d
     }))
 }

@@ -36,6 +36,7 @@ pub(crate) struct ArchSec {
     pub(crate) detect: Option<bool>,
     pub(crate) window_s: Option<Real>,
     pub(crate) rest_speed_m_s: Option<Real>,
+    pub(crate) stop_when_held_s: Option<Real>,
 }
 
 #[derive(Deserialize, Debug)]

@@ -33,6 +33,9 @@ pub struct ArchSettings {
     pub rest_speed_m_s: Real,
     /// Contact tolerance: centres closer than r_i + r_j + tol touch (m).
     pub contact_tol_m: Real,
+    /// Stop the run once an arch has held this long (s): the outlet counts as clogged for
+    /// good. `None`: run to the end time.
+    pub stop_when_held_s: Option<Real>,
 }
 
 impl Default for ArchSettings {
@@ -41,6 +44,7 @@ impl Default for ArchSettings {
             window_s: 1.0,
             rest_speed_m_s: 0.01,
             contact_tol_m: 1e-5,
+            stop_when_held_s: None,
         }
     }
 }
@@ -335,6 +339,22 @@ impl ArchDetector {
                 self.state = ArchState::Flowing;
                 ArchChange::Broken
             }
+        }
+    }
+
+    /// How long the standing arch has held at `t` (s), if one stands.
+    pub fn held_for(&self, t: Real) -> Option<Real> {
+        match (&self.state, self.events.last()) {
+            (ArchState::Arched(_), Some(e)) => Some(t - e.t_formed),
+            _ => None,
+        }
+    }
+
+    /// Whether the standing arch has held for `stop_when_held_s` at `t`: the run may stop.
+    pub fn clogged_for_good(&self, t: Real) -> bool {
+        match (self.settings.stop_when_held_s, self.held_for(t)) {
+            (Some(limit), Some(held)) => held >= limit,
+            _ => false,
         }
     }
 

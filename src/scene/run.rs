@@ -206,6 +206,8 @@ struct End {
     stop: Option<Stop>,
     /// A varied discharge emptied the silo.
     empty: bool,
+    /// An arch held for `[arch] stop_when_held_s`.
+    clogged: bool,
 }
 
 /// The step loop's state: what it sends, checks and counts.
@@ -278,17 +280,20 @@ impl<'a> Loop<'a> {
             return End {
                 stop: Some(Stop::BlowUp(reason)),
                 empty: false,
+                clogged: false,
             };
         }
         let stop = |reason| End {
             stop: Some(Stop::BlowUp(reason)),
             empty: false,
+            clogged: false,
         };
         while scene.world.steps < self.total_steps {
             if self.opts.stop.load(Ordering::Relaxed) {
                 return End {
                     stop: Some(Stop::Interrupted),
                     empty: false,
+                    clogged: false,
                 };
             }
             save_cache(scene, &mut self.need_cache, self.scn);
@@ -325,6 +330,19 @@ impl<'a> Loop<'a> {
                 return End {
                     stop: None,
                     empty: true,
+                    clogged: false,
+                };
+            }
+            if at_frame
+                && scene
+                    .arch
+                    .as_ref()
+                    .is_some_and(|a| a.clogged_for_good(scene.world.time))
+            {
+                return End {
+                    stop: None,
+                    empty: false,
+                    clogged: true,
                 };
             }
             self.progress(scene);
@@ -332,6 +350,7 @@ impl<'a> Loop<'a> {
         End {
             stop: None,
             empty: false,
+            clogged: false,
         }
     }
 
@@ -455,6 +474,16 @@ impl<'a> Loop<'a> {
             None if end.empty => (
                 "completed".to_string(),
                 Some("the silo is empty".to_string()),
+            ),
+            None if end.clogged => (
+                "completed".to_string(),
+                Some(format!(
+                    "clogged: an arch has held for [arch] stop_when_held_s = {} s",
+                    self.scn
+                        .arch
+                        .and_then(|a| a.stop_when_held_s)
+                        .unwrap_or(0.0)
+                )),
             ),
             None => ("completed".to_string(), None),
             Some(Stop::Interrupted) => (
