@@ -238,6 +238,43 @@ damping = {{ gamma_per_s = 139.62 }}
     assert_eq!(bad, "blown_up", "{why:?}");
 }
 
+#[test]
+fn implicit_dashpot_keeps_a_dense_pile_at_rest_when_the_literal_damping_is_switched_on() {
+    // A pile settled under weak damping (restitution 0.1), then Table 1's damping read as eta
+    // in N s/m (x = eta dt / m* ~ 12 at the paper's dt) under the implicit dashpot. Removing a
+    // whole pair's relative velocity per contact in one step over-corrects a bean pressed by
+    // several neighbours: uncapped, this pile rang up until the energy guard stopped it at
+    // t = 0.00075 s; capped (IMPLICIT_DASHPOT_CAP) it rests, the gate closed, no input.
+    let src = r#"
+[time]
+dt_s = 5.2711e-6
+duration_s = 0.02
+integrator = "verlet_implicit_dashpot"
+[silo]
+width_m = 0.12
+height_m = 0.3
+hopper_angle_deg = 30
+outlet_width_m = 0.026
+[particles]
+density_kg_m3 = 1033
+classes = [{ diameter_m = 0.006, count = 280 }, { diameter_m = 0.0075, count = 320 }]
+[particles.fill]
+method = "lattice"
+settle_s = 0.5
+settle_damping = { restitution = 0.1 }
+[discharge]
+mode = "closed"
+[materials.particle_particle]
+damping = { eta_n_s_per_m = 130.48 }
+[materials.particle_wall]
+damping = { eta_n_s_per_m = 139.62 }
+"#;
+    let scn = siloflow::config::Scenario::from_str(src, "literal_pile").unwrap();
+    let s = run_quietly(&scn);
+    assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
+    assert_eq!(s.particles_final, 600);
+}
+
 /// A small open silo holding one bean with the given velocity (m/s), at the time step `dt_s`.
 fn thrown_bean(pos: (f64, f64), vel: (f64, f64), dt_s: f64) -> siloflow::config::Scenario {
     let src = format!(

@@ -12,7 +12,12 @@
 //!   eta' = m* (1 - exp(-eta dt / m*)) / dt, which is eta for eta dt << m* and never removes more
 //!   than the relative normal velocity in one step. Heavy damping (Table 1 read literally,
 //!   zeta = 50) then no longer forces dt below 2 m*/eta: the limit is w0 dt < 2 as undamped.
-//!   It under-damps, relative to the linear dashpot, when eta dt / m* is not small.
+//!   It under-damps, relative to the linear dashpot, when eta dt / m* is not small. The share
+//!   1 - exp(-eta dt / m*) of the relative velocity one step removes is capped at
+//!   [`IMPLICIT_DASHPOT_CAP`]: exact for one pair, a share near 1 over-corrects a bean that
+//!   several neighbours press at once (the damping of its contacts adds up, and its velocity
+//!   flips sign and grows each step: a dense pile settled under weaker damping and then
+//!   switched to Table 1's literal eta rang up within 150 steps; with the cap it rests).
 //! - [`Integrator::Leapfrog`]: the classic two-step leapfrog, eq. 26 with w(n):
 //!   z(n+1) = z(n-1) + 2 dt w(n). Stable undamped for w0 dt < 1, but any dashpot gives a
 //!   parasitic root of modulus 1 + lambda dt > 1 (lambda = eta / m*).
@@ -21,6 +26,13 @@
 //! [`crate::engine::World::step`].
 
 use crate::math::{orientation_turned, AngVector, Orientation, Real, Vector, UP};
+
+/// Largest share of a contact's relative normal velocity that the implicit dashpot removes in
+/// one step (-). A bean pressed by Z neighbours at once loses up to about Z times the share
+/// of its velocity per step (a loose, Gershgorin bound on the contacts' damping matrix), and
+/// the step is stable while that stays below 2. Of the shares tried on a dense 2-D pile of
+/// the paper's mix switched to the literal eta (1, uncapped, and 1/2), 1/2 kept it at rest.
+pub const IMPLICIT_DASHPOT_CAP: Real = 0.5;
 
 /// Time integration scheme.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,7 +111,7 @@ impl Integrator {
                 if x < 1e-6 {
                     eta * (1.0 - 0.5 * x)
                 } else {
-                    m_eff * (1.0 - (-x).exp()) / dt
+                    m_eff * (1.0 - (-x).exp()).min(IMPLICIT_DASHPOT_CAP) / dt
                 }
             }
             _ => eta,
