@@ -338,6 +338,7 @@ macro_rules! scene_tests_3d {
 scene_tests_3d! {
     bench_reference3d: "bench_reference3d.toml",
     bounce3d: "bounce3d.toml",
+    janssen_column3d: "janssen_column3d.toml",
     silo3d_arching: "silo3d_arching.toml",
     silo3d_constant: "silo3d_constant.toml",
     silo3d_fill: "silo3d_fill.toml",

@@ -1,11 +1,13 @@
-//! Janssen's column, poured: a 2-D column of width W filled by a random pour of a bidisperse
-//! mix ([`crate::scene::inflow`]), its side walls sliding slowly upwards past the beans
-//! (`[silo] wall_slide_m_s`) so that their friction is fully mobilised upwards on the fill, as
-//! when the floor of a Janssen test is lowered. The wall normal force per length against
-//! depth is compared with Janssen's profile (src/measure/janssen.rs), its saturation
-//! rho_b g W / (2 mu_w) taken from the beans' bulk density and the walls' mu_w, its stress
-//! ratio K fitted. Used by `siloflow bench validate` (a tall column, several seeds) and by
-//! tests/janssen.rs (`scenarios/janssen_column.toml`).
+//! Janssen's column, poured: a 2-D column of width W, or a 3-D cylinder of diameter D, filled
+//! by a random pour of a bidisperse mix ([`crate::scene::inflow`]), its side walls sliding
+//! slowly upwards past the beans (`[silo] wall_slide_m_s`) so that their friction is fully
+//! mobilised upwards on the fill, as when the floor of a Janssen test is lowered. The wall
+//! normal stress against depth is compared with Janssen's profile (src/measure/janssen.rs),
+//! its saturation rho_b g W / (2 mu_w) in 2-D (a force per wall length) and rho_b g D /
+//! (4 mu_w) in 3-D (Pa) taken from the beans' bulk density and the walls' mu_w, its stress
+//! ratio K fitted. Used by `siloflow bench validate` (a tall 2-D column, several seeds) and by
+//! tests/janssen.rs (`scenarios/janssen_column.toml`) and tests/janssen3d.rs
+//! (`scenarios/janssen_column3d.toml`).
 
 use crate::config::silo::SIDE_WALLS;
 use crate::config::Scenario;
@@ -21,17 +23,18 @@ const G: Real = 9.81;
 /// What a poured column gives at the end of its run.
 #[derive(Clone, Debug)]
 pub struct Column {
-    /// Column width W (m).
+    /// Column width W (2-D) or diameter D (3-D) (m).
     pub width: Real,
     /// Wall friction coefficient mu_w (-).
     pub mu_w: Real,
     /// Height of the flat surface that holds the beans at rho_b (m above the floor).
     pub surface: Real,
-    /// Bulk weight density rho_b g, from the beans 1-3 W above the floor (N/m^2 per unit depth).
+    /// Bulk weight density rho_b g, from the beans 1-3 W above the floor (N/m^2 per unit depth
+    /// in 2-D, N/m^3 in 3-D).
     pub rho_b_g: Real,
-    /// Janssen's saturation rho_b g W / (2 mu_w) (N/m).
+    /// Janssen's saturation rho_b g W / (2 mu_w) (N/m; 3-D: rho_b g D / (4 mu_w), Pa).
     pub sat: Real,
-    /// (depth m, wall normal force per length N/m) per segment, both walls averaged.
+    /// (depth m, wall normal stress) per segment, both walls averaged (N/m; 3-D: Pa).
     pub profile: Vec<(Real, Real)>,
     /// Fitted stress ratio K (-), Janssen's profile fitted with the saturation fixed.
     pub k: Real,
@@ -66,9 +69,9 @@ impl Column {
     }
 }
 
-/// Runs the column of scenario text `src` (a 2-D `[silo]` with a flat bottom, a fill and
-/// `[pressure]` at thickness 1 m, so that its pressures are forces per length) to its end on
-/// `threads` threads and measures it.
+/// Runs the column of scenario text `src` (a `[silo]` with a flat bottom, a fill and
+/// `[pressure]`, in 2-D at thickness 1 m so that its pressures are forces per length) to its
+/// end on `threads` threads and measures it.
 pub fn run_column(src: &str, threads: usize) -> Result<Column, String> {
     let scn = Scenario::from_str(src, "janssen_column").map_err(|e| e.to_string())?;
     let silo = scn.silo.clone().ok_or("the column needs a [silo]")?;
@@ -84,8 +87,9 @@ pub fn run_column(src: &str, threads: usize) -> Result<Column, String> {
         }
     }
     let w = &sc.world;
-    let width = silo.width;
+    let width = silo.span();
     let dmax = scn.class_diameters().into_iter().fold(0.0, Real::max);
+    // The column's left wall at x = 0 in 2-D; its axis at x = y = 0 in 3-D.
     let rho_b_g = bulk_weight(w, 0.0, width, dmax, (width, 3.0 * width), G);
     let surface = surface_height(w, 0.0, width, rho_b_g, G);
     let mu_w = w.pw.mu;
@@ -117,6 +121,7 @@ pub fn run_column(src: &str, threads: usize) -> Result<Column, String> {
     })
 }
 
+#[cfg(not(dim3))]
 /// The tall column of `siloflow bench validate`: 0.1 m wide, about 10 widths of the paper's
 /// mix (2,300 beans), seed `seed`.
 pub fn tall_column_text(seed: u64) -> String {

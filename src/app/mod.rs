@@ -3,15 +3,15 @@
 //! [`janssen`]), parameter sweeps ([`sweep`]) and PNG figures
 //! ([`figure`]). Nothing below depends on it.
 //!
-//! The benchmarks, studies, sweeps and figures are the 2-D crate's only: a sweep runs its
-//! points as child processes of the `siloflow` binary, which picks each point's engine itself.
+//! The benchmarks, studies, sweeps and figures are the 2-D crate's only (the poured Janssen
+//! column builds in both): a sweep runs its points as child processes of the `siloflow`
+//! binary, which picks each point's engine itself.
 
 #[cfg(not(dim3))]
 pub mod bench;
 pub mod cli;
 #[cfg(not(dim3))]
 pub mod figure;
-#[cfg(not(dim3))]
 pub mod janssen;
 #[cfg(not(dim3))]
 pub mod sweep;
