@@ -5,7 +5,8 @@
 //! `soybean_incline.toml` (a bean rests below the rolling-friction angle, tan(theta) = mu_r,
 //! and rolls at 5/7 g (sin(theta) - mu_r cos(theta)) above it); `clog_teaching.toml` (some 60
 //! beans run out, then an arch forms over the outlet within a second and holds);
-//! `silo3d_constant.toml` (every discharged bean is put back at the top), `silo3d_arching.toml`
+//! `silo3d_constant.toml` (every discharged bean is put back at the top, over the whole
+//! section), `silo3d_arching.toml`
 //! (a dome within a second, that holds) and `silo3d_fill.toml` (beans delivered at its volume
 //! rate).
 
@@ -305,6 +306,34 @@ fn silo3d_constant_puts_every_discharged_bean_back() {
     );
     assert_eq!(s.particles_initial, 1000);
     assert_eq!(s.particles_final + waiting, 1000);
+}
+
+#[test]
+fn silo3d_constant_puts_the_beans_back_over_the_whole_section() {
+    // Re-entering beans are placed at random over the cylinder's disc near the top: the beans
+    // still falling from there (above the fill) spread across it, rms y about R / 2 for a
+    // uniform disc (they once all re-entered on the plane y = 0).
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/silo3d_constant.toml");
+    let scn = siloflow3d::config::Scenario::from_path(&p).unwrap();
+    let silo = scn.silo.clone().unwrap();
+    let mut sc = siloflow3d::scene::setup(&scn);
+    while sc.log.reinserted < 40 {
+        sc.step();
+        assert!(sc.world.time < 1.0, "{} put back by 1 s", sc.log.reinserted);
+    }
+    let top = silo.height - 0.05;
+    let ys: Vec<Real> = (0..sc.world.particles.len())
+        .filter(|&i| sc.world.particles.pos[i][2] > top)
+        .map(|i| sc.world.particles.pos[i][1])
+        .collect();
+    let rms = (ys.iter().map(|y| y * y).sum::<Real>() / ys.len() as Real).sqrt();
+    let r = silo.radius();
+    assert!(ys.len() >= 10, "{} beans above {top} m", ys.len());
+    assert!(
+        rms > 0.3 * r && rms < 0.7 * r,
+        "rms y {rms:.4} m of {} falling beans, R = {r} m",
+        ys.len()
+    );
 }
 
 /// A 3-D scene's summary after `duration` s (None: its own), on one thread, unrecorded.

@@ -91,6 +91,18 @@ fn inlet_cross(depth: Option<Real>) -> Cross {
     }
 }
 
+/// The whole horizontal section of the silo `s`, where discharged beans re-enter in constant
+/// mass-flow mode: the cylinder's disc or the slot's rectangle in 3-D, the width in 2-D.
+fn silo_cross(s: &crate::config::silo::Silo) -> Cross {
+    #[cfg(dim3)]
+    return inlet_cross(s.depth);
+    #[cfg(not(dim3))]
+    {
+        let _ = s;
+        Cross::Plane
+    }
+}
+
 /// Builds the scene of a scenario: the world (adjusted for settling), the processes it needs
 /// (settling, gate, strata, inflow, outflow) and the pressure measurement.
 pub fn setup(scn: &Scenario) -> Scene {
@@ -159,13 +171,13 @@ pub fn setup(scn: &Scenario) -> Scene {
         procs.push(Box::new(Outflow::new(
             -scn.removal_depth,
             scn.discharge,
-            // (In 3-D in the x-z plane through the axis.)
+            // Over the whole section (in 3-D the cylinder's disc or the slot's rectangle).
             Band {
                 x0,
                 x1,
                 y0: s.height - 3.0 * dmax,
                 y1: s.height - 0.5 * dmax,
-                cross: Cross::Plane,
+                cross: silo_cross(s),
             },
             scn.density,
             scn.mass_model,
