@@ -55,6 +55,10 @@ fn shipped_sweeps_expand_and_every_point_parses() {
     let scn = Scenario::from_str(&bev.points[20].scenario, "p").unwrap();
     assert_eq!(scn.duration, 10.0);
     assert_eq!(scn.initial_particles().len(), 1500);
+    // clogging's [set]: the spread dt (4.8x the paper's) and a stop once an arch held 10 s.
+    let scn = Scenario::from_str(&clog.points[0].scenario, "p").unwrap();
+    assert!((scn.dt / 5.2711e-6 - 4.83).abs() < 0.05, "dt {}", scn.dt);
+    assert_eq!(scn.arch.and_then(|a| a.stop_when_held_s), Some(10.0));
 }
 
 #[test]
