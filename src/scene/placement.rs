@@ -15,8 +15,9 @@
 
 use crate::config::fields::Ctx;
 use crate::config::{Scenario, ScenarioError};
-use crate::math::{Real, Vector};
+use crate::math::{Real, Vector, DIM};
 use crate::walls::Walls;
+use std::collections::HashMap;
 
 /// Largest overlap of a placed bean, as a fraction of its (smaller) radius.
 pub const PLACED_TOLERANCE: Real = 0.01;
@@ -101,8 +102,21 @@ pub fn worst_overlap(
     tolerance: Real,
 ) -> Option<Overlap> {
     let mut worst: Option<Overlap> = None;
+    // The deepest by ratio; of equal ones the first in (bean, other) order, whatever the order
+    // they are found in.
+    let key = |o: &Overlap| {
+        let other = match o.other {
+            Other::Wall(k) => (0, k),
+            Other::Bean(j) => (1, j),
+        };
+        (o.bean, other)
+    };
     let mut consider = |o: Overlap| {
-        if o.ratio() > tolerance && worst.is_none_or(|w| o.ratio() > w.ratio()) {
+        if o.ratio() > tolerance
+            && worst.is_none_or(|w| {
+                o.ratio() > w.ratio() || (o.ratio() == w.ratio() && key(&o) < key(&w))
+            })
+        {
             worst = Some(o);
         }
     };
@@ -119,25 +133,45 @@ pub fn worst_overlap(
             }
         }
     }
-    // Bean pairs: sweep along x over the beans sorted by x.
+    // Bean pairs: beans binned in cubic cells of the largest diameter, each pair seen once from
+    // the lower index among the 3^DIM cells round a bean's own (linear in the beans).
     let rmax = radius.iter().copied().fold(0.0, Real::max);
-    let mut order: Vec<usize> = (0..pos.len()).collect();
-    order.sort_by(|&a, &b| pos[a].x.total_cmp(&pos[b].x));
-    for (n, &i) in order.iter().enumerate() {
-        for &j in &order[n + 1..] {
-            if pos[j].x - pos[i].x >= radius[i] + rmax {
-                break;
+    if rmax > 0.0 {
+        let size = 2.0 * rmax;
+        let cell = |x: &Vector| {
+            let mut c = [0i64; 3];
+            for (k, v) in x.iter().enumerate() {
+                c[k] = (v / size).floor() as i64;
             }
-            let d = (pos[i] - pos[j]).norm();
-            let sum = radius[i] + radius[j];
-            if d < sum {
-                let (a, b) = (i.min(j), i.max(j));
-                consider(Overlap {
-                    bean: b,
-                    other: Other::Bean(a),
-                    depth_m: sum - d,
-                    radius_m: radius[i].min(radius[j]),
-                });
+            c
+        };
+        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        for (i, x) in pos.iter().enumerate() {
+            cells.entry(cell(x)).or_default().push(i);
+        }
+        let span = |k: usize| if k < DIM { -1..=1 } else { 0..=0 };
+        for (i, x) in pos.iter().enumerate() {
+            let c = cell(x);
+            for dx in span(0) {
+                for dy in span(1) {
+                    for dz in span(2) {
+                        let Some(list) = cells.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) else {
+                            continue;
+                        };
+                        for &j in list.iter().filter(|&&j| j > i) {
+                            let d = (x - pos[j]).norm();
+                            let sum = radius[i] + radius[j];
+                            if d < sum {
+                                consider(Overlap {
+                                    bean: j,
+                                    other: Other::Bean(i),
+                                    depth_m: sum - d,
+                                    radius_m: radius[i].min(radius[j]),
+                                });
+                            }
+                        }
+                    }
+                }
             }
         }
     }
@@ -211,6 +245,31 @@ mod tests {
             worst_overlap(&touching, &[r], &floor(), PLACED_TOLERANCE),
             None
         );
+    }
+
+    #[test]
+    fn the_cell_search_finds_the_same_worst_pair_as_every_pair_checked() {
+        // A jumbled pile of 400 beans of two sizes: the cells give the brute force's answer.
+        let mut rng = crate::math::rng::Rng::new(7);
+        let r = |rng: &mut crate::math::rng::Rng| if rng.uniform() < 0.5 { 0.003 } else { 0.00375 };
+        let radius: Vec<Real> = (0..400).map(|_| r(&mut rng)).collect();
+        let pos: Vec<Vector> = (0..400)
+            .map(|_| Vector::new(0.12 * rng.uniform() - 0.06, 0.12 * rng.uniform()))
+            .collect();
+        let mut brute: Option<(Real, usize, usize)> = None;
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                let depth = radius[i] + radius[j] - (pos[i] - pos[j]).norm();
+                let ratio = depth / radius[i].min(radius[j]);
+                if ratio > PLACED_TOLERANCE && brute.is_none_or(|b| ratio > b.0) {
+                    brute = Some((ratio, j, i));
+                }
+            }
+        }
+        let (ratio, b, a) = brute.expect("overlaps in a jumbled pile");
+        let o = worst_overlap(&pos, &radius, &Walls::default(), PLACED_TOLERANCE).unwrap();
+        assert_eq!((o.bean, o.other), (b, Other::Bean(a)));
+        assert_eq!(o.ratio(), ratio);
     }
 
     #[test]
