@@ -445,10 +445,26 @@ fn connect_streams_to_a_live_rerun_what_the_file_holds() {
         .status()
         .unwrap();
     assert!(st.success());
-    // The run has flushed its stream; give the server a moment, then stop it (Ctrl-C).
+    // The run has flushed its stream; give the server a moment, then stop it. `rerun` on the
+    // PATH is a Python wrapper that waits for the viewer binary it starts: the binary gets
+    // SIGTERM (Ctrl-C's SIGINT is ignored in every process that a shell starts in the
+    // background, `.ci/run &`, and the server then never stopped), and the wrapper returns
+    // once the binary has closed its file.
     std::thread::sleep(std::time::Duration::from_secs(1));
-    // SAFETY: a plain signal to the child we started.
-    unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
+    let children = std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", server.id()))
+        .unwrap_or_default();
+    let pids: Vec<i32> = children
+        .split_whitespace()
+        .filter_map(|p| p.parse().ok())
+        .collect();
+    for pid in if pids.is_empty() {
+        vec![server.id() as i32]
+    } else {
+        pids
+    } {
+        // SAFETY: a plain signal to the server we started, or to the binary it started.
+        unsafe { libc::kill(pid, libc::SIGTERM) };
+    }
     let _ = server.wait();
     let (file, streamed) = (read_back(&rrd), read_back(&live));
     assert!(

@@ -253,6 +253,12 @@ fn runs_in_3d(file: &str) {
         Some(_) => DISCHARGE_WINDOW_S.min(scn.duration),
         None => scn.duration,
     };
+    // A fill's bottom pressure is read over the run's own window, as in 2-D (a file may
+    // average later, after its pour has settled).
+    let mut scn = scn;
+    if let (true, Some(p)) = (inflow, scn.pressure.as_mut()) {
+        p.window = (0.0, window);
+    }
     let (tx, rx) = crossbeam_channel::unbounded();
     drop(rx);
     let stop = AtomicBool::new(false);
