@@ -293,6 +293,39 @@ fn clog_teaching_clogs_within_a_second_and_stays_clogged() {
 }
 
 #[test]
+fn a_clogged_run_stops_once_its_arch_has_held_stop_when_held_s() {
+    // The teaching silo arches at 0.45 s; with `[arch] stop_when_held_s = 0.5` the run ends
+    // at the first frame where the arch stands and has held 0.5 s (it is confirmed 1 s after
+    // the last bean left, so at about 1.45 s), not at its 3 s.
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/clog_teaching.toml");
+    let src = std::fs::read_to_string(p).unwrap();
+    let src = src.replace("[view]", "[arch]\nstop_when_held_s = 0.5\n\n[view]");
+    let scn = Scenario::from_str(&src, "held").unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    drop(rx);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let opts = scene::RunOptions {
+        duration: None,
+        threads: 1,
+        stop: &stop,
+        progress: false,
+        max_overlap_ratio: 0.5,
+    };
+    let s = scene::run(&scn, &opts, &scene::StartFrom::default(), &tx).unwrap();
+    assert_eq!(s.status, "completed");
+    let why = s.stop_reason.unwrap_or_default();
+    assert!(why.starts_with("clogged"), "{why}");
+    let a = &s.arch_events[0];
+    assert!(a.t_broken.is_none());
+    assert!(
+        s.sim_time_s >= a.t_formed + 0.5 && s.sim_time_s < 0.5 * scn.duration,
+        "stopped at {} s, the arch formed at {} s",
+        s.sim_time_s,
+        a.t_formed
+    );
+}
+
+#[test]
 fn silo3d_constant_puts_every_discharged_bean_back() {
     let s = run3d("silo3d_constant.toml", Some(0.4));
     assert!(s.discharged > 100, "{} discharged in 0.4 s", s.discharged);

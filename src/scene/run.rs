@@ -95,12 +95,12 @@ pub fn run(
     let end = lp.steps(&mut scene);
     // (A stop by a signal can come after a step that left its last pass due.)
     scene.world.complete_kick();
-    if end.stop.is_none() {
+    if !end.stopped() {
         save_cache(&mut scene, &mut lp.need_cache, scn);
     }
     let wall_time = lp.start_time.elapsed().as_secs_f64();
     let (status, reason) = lp.status(&scene, &end);
-    if !scene.world.steps.is_multiple_of(lp.frame_every) && end.stop.is_none() {
+    if !scene.world.steps.is_multiple_of(lp.frame_every) && !end.stopped() {
         let _ = lp.send_frame(&mut scene);
     }
     let mut state_saved = None;
@@ -202,12 +202,22 @@ fn scene_info(scene: &Scene, scn: &Scenario) -> SceneInfo {
 }
 
 /// How the step loop ended.
-struct End {
-    stop: Option<Stop>,
+enum End {
+    /// At the end time.
+    Time,
     /// A varied discharge emptied the silo.
-    empty: bool,
+    Empty,
     /// An arch held for `[arch] stop_when_held_s`.
-    clogged: bool,
+    Clogged,
+    /// Stopped early.
+    Stopped(Stop),
+}
+
+impl End {
+    /// Whether the run was stopped early (by a signal or the guard).
+    fn stopped(&self) -> bool {
+        matches!(self, End::Stopped(_))
+    }
 }
 
 /// The step loop's state: what it sends, checks and counts.
@@ -277,24 +287,12 @@ impl<'a> Loop<'a> {
     /// Steps until the end time, a stop, or an emptied silo.
     fn steps(&mut self, scene: &mut Scene) -> End {
         if let Some(reason) = self.send_frame(scene) {
-            return End {
-                stop: Some(Stop::BlowUp(reason)),
-                empty: false,
-                clogged: false,
-            };
+            return End::Stopped(Stop::BlowUp(reason));
         }
-        let stop = |reason| End {
-            stop: Some(Stop::BlowUp(reason)),
-            empty: false,
-            clogged: false,
-        };
+        let stop = |reason| End::Stopped(Stop::BlowUp(reason));
         while scene.world.steps < self.total_steps {
             if self.opts.stop.load(Ordering::Relaxed) {
-                return End {
-                    stop: Some(Stop::Interrupted),
-                    empty: false,
-                    clogged: false,
-                };
+                return End::Stopped(Stop::Interrupted);
             }
             save_cache(scene, &mut self.need_cache, self.scn);
             self.advance(scene);
@@ -327,11 +325,7 @@ impl<'a> Loop<'a> {
                 && scene.log.discharged > 0
                 && self.scn.discharge == DischargeMode::Varied
             {
-                return End {
-                    stop: None,
-                    empty: true,
-                    clogged: false,
-                };
+                return End::Empty;
             }
             if at_frame
                 && scene
@@ -339,19 +333,11 @@ impl<'a> Loop<'a> {
                     .as_ref()
                     .is_some_and(|a| a.clogged_for_good(scene.world.time))
             {
-                return End {
-                    stop: None,
-                    empty: false,
-                    clogged: true,
-                };
+                return End::Clogged;
             }
             self.progress(scene);
         }
-        End {
-            stop: None,
-            empty: false,
-            clogged: false,
-        }
+        End::Time
     }
 
     /// One step, or the steps up to the next checked one in one go. The velocities after a step
@@ -470,12 +456,12 @@ impl<'a> Loop<'a> {
 
     /// The run's status and reason; a blow-up is also sent as an error event.
     fn status(&self, scene: &Scene, end: &End) -> (String, Option<String>) {
-        match &end.stop {
-            None if end.empty => (
+        match end {
+            End::Empty => (
                 "completed".to_string(),
                 Some("the silo is empty".to_string()),
             ),
-            None if end.clogged => (
+            End::Clogged => (
                 "completed".to_string(),
                 Some(format!(
                     "clogged: an arch has held for [arch] stop_when_held_s = {} s",
@@ -485,12 +471,12 @@ impl<'a> Loop<'a> {
                         .unwrap_or(0.0)
                 )),
             ),
-            None => ("completed".to_string(), None),
-            Some(Stop::Interrupted) => (
+            End::Time => ("completed".to_string(), None),
+            End::Stopped(Stop::Interrupted) => (
                 "interrupted".to_string(),
                 Some("stopped by a signal (Ctrl-C or SIGTERM)".to_string()),
             ),
-            Some(Stop::BlowUp(r)) => {
+            End::Stopped(Stop::BlowUp(r)) => {
                 let _ = self.tx.send(Message::Event {
                     t: scene.world.time,
                     text: format!("run stopped: {r}"),
