@@ -257,10 +257,8 @@ fn soybean_incline_one_bean_stays_below_the_rolling_friction_angle_one_rolls_abo
     assert!(a < 0.5 * 5.0 / 7.0 * g * s);
 }
 
-#[test]
-fn clog_teaching_clogs_within_a_second_and_stays_clogged() {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/clog_teaching.toml");
-    let scn = Scenario::from_path(&p).unwrap();
+/// A 2-D scene's summary over its own duration, on one thread, unrecorded.
+fn run2d(scn: &Scenario) -> siloflow::io::summary::Summary {
     let (tx, rx) = crossbeam_channel::unbounded();
     drop(rx);
     let stop = std::sync::atomic::AtomicBool::new(false);
@@ -271,7 +269,14 @@ fn clog_teaching_clogs_within_a_second_and_stays_clogged() {
         progress: false,
         max_overlap_ratio: 0.5,
     };
-    let s = scene::run(&scn, &opts, &scene::StartFrom::default(), &tx).unwrap();
+    scene::run(scn, &opts, &scene::StartFrom::default(), &tx).unwrap()
+}
+
+#[test]
+fn clog_teaching_clogs_within_a_second_and_stays_clogged() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/clog_teaching.toml");
+    let scn = Scenario::from_path(&p).unwrap();
+    let s = run2d(&scn);
     assert_eq!(s.status, "completed", "{:?}", s.stop_reason);
     let w = scn.silo.as_ref().unwrap().outlet_width;
     assert_eq!(s.arch_events.len(), 1, "one arch: {:?}", s.arch_events);
@@ -301,17 +306,7 @@ fn a_clogged_run_stops_once_its_arch_has_held_stop_when_held_s() {
     let src = std::fs::read_to_string(p).unwrap();
     let src = src.replace("[view]", "[arch]\nstop_when_held_s = 0.5\n\n[view]");
     let scn = Scenario::from_str(&src, "held").unwrap();
-    let (tx, rx) = crossbeam_channel::unbounded();
-    drop(rx);
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let opts = scene::RunOptions {
-        duration: None,
-        threads: 1,
-        stop: &stop,
-        progress: false,
-        max_overlap_ratio: 0.5,
-    };
-    let s = scene::run(&scn, &opts, &scene::StartFrom::default(), &tx).unwrap();
+    let s = run2d(&scn);
     assert_eq!(s.status, "completed");
     let why = s.stop_reason.unwrap_or_default();
     assert!(why.starts_with("clogged"), "{why}");
