@@ -16,7 +16,8 @@ pub const MAX_WALL_CONTACTS: usize = 4;
 /// Tangential spring of one particle-wall contact (paper eq. 17, accumulated).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallSpring {
-    /// Wall index, or `u32::MAX` for an empty entry.
+    /// The contact's key ([`crate::walls::contact_key`]: the wall index, with a mesh's triangle),
+    /// or `u32::MAX` for an empty entry.
     pub wall: u32,
     /// Spring (m), along the contact tangent (see [`crate::math::Tangent`]).
     pub spring: Tangent,

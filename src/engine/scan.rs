@@ -4,6 +4,7 @@
 use super::World;
 use crate::math::{tangent_norm_squared, Real};
 use crate::parallel::SharedMut;
+use crate::walls::{WallHit, HITS_PER_WALL};
 
 /// Fixed parts of the guard's scans ([`World::max_overlap_ratio`], [`World::elastic_energy`]):
 /// they fix the order of the sums, so the result does not depend on the thread count.
@@ -57,10 +58,12 @@ impl World {
             } else {
                 (&c[..0], q * n / SCAN_PARTS..(q + 1) * n / SCAN_PARTS)
             };
+            let mut hits = [(0, WallHit::none()); HITS_PER_WALL];
             for i in near.iter().map(|&i| i as usize).chain(all) {
                 for w in self.walls_near(i) {
-                    let h = w.closest(&p.pos[i]);
-                    if h.dist < p.radius[i] {
+                    // (Every contact: a mesh may give several.)
+                    let n = w.hits(&p.pos[i], p.radius[i], &mut hits);
+                    for (_, h) in &hits[..n] {
                         let ov = p.radius[i] - h.dist;
                         worst = worst.max(ov / p.radius[i]);
                         e += 0.5 * pw.kn * ov * ov;

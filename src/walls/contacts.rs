@@ -11,9 +11,7 @@ use crate::math::{
 };
 use crate::parallel::SharedMut;
 use crate::walls::forces::{WallForce, WallLog};
-#[cfg(dim3)]
-use crate::walls::WallHit;
-use crate::walls::WallPart;
+use crate::walls::{contact_key, WallHit, WallPart, HITS_PER_WALL};
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -182,16 +180,20 @@ pub(crate) fn wall_contacts(
     integ: Integrator,
     rec: Option<&mut [WallForce; MAX_WALL_CONTACTS]>,
 ) -> (Vector, AngVector, Option<usize>) {
-    let mut hits = [(0usize, None); MAX_WALL_CONTACTS];
+    // (wall, contact key, hit): a mesh may give several.
+    let mut hits = [(0usize, 0u32, None); MAX_WALL_CONTACTS];
     let mut nh = 0;
+    let mut one = [(0u32, WallHit::none()); HITS_PER_WALL];
     for (w, wall) in walls.iter().enumerate() {
         if w < 64 && mask & (1 << w) == 0 || !wall.active {
             continue;
         }
-        let h = wall.closest(x);
-        if h.dist < r && nh < MAX_WALL_CONTACTS {
-            hits[nh] = (w, Some(h));
-            nh += 1;
+        let n = wall.hits(x, r, &mut one);
+        for &(part, h) in &one[..n] {
+            if nh < MAX_WALL_CONTACTS {
+                hits[nh] = (w, contact_key(w, part), Some(h));
+                nh += 1;
+            }
         }
     }
     let mut f = Vector::zeros();
@@ -214,7 +216,7 @@ pub(crate) fn wall_contacts(
     let mut crossed = None;
     if integ.is_verlet() {
         let before = x - v * dt;
-        for &(w, h) in &hits[..nh] {
+        for &(w, _, h) in &hits[..nh] {
             if h.is_some_and(|h| h.part == WallPart::Face) && walls[w].crossed(&before, x) {
                 crossed = Some(w);
                 break;
@@ -229,7 +231,7 @@ pub(crate) fn wall_contacts(
     let mut rec = rec;
     let mut no = 0;
     for a in 0..nh {
-        let (w, h) = (hits[a].0, hits[a].1.unwrap());
+        let (w, key, h) = (hits[a].0, hits[a].1, hits[a].2.unwrap());
         let wall = &walls[w];
         if wall.end_is_shared(h.part) {
             let pt = wall.end_point(&h, x).unwrap();
@@ -238,7 +240,7 @@ pub(crate) fn wall_contacts(
                 if b == a {
                     continue;
                 }
-                let hb = hit.1.unwrap();
+                let hb = hit.2.unwrap();
                 let other = &walls[hit.0];
                 let same_vertex = other
                     .end_point(&hb, x)
@@ -261,7 +263,7 @@ pub(crate) fn wall_contacts(
         #[cfg(dim3)]
         if h.part == WallPart::Edge {
             let pt = x - h.n * h.dist;
-            let on_a_face = |&(b, hb): &(usize, Option<WallHit>)| {
+            let on_a_face = |&(b, _, hb): &(usize, u32, Option<WallHit>)| {
                 b != w
                     && hb.is_some_and(|hb| hb.part == WallPart::Face)
                     && walls[b].closest(&pt).dist < 1e-9
@@ -272,7 +274,7 @@ pub(crate) fn wall_contacts(
         }
         let mut spring = old
             .iter()
-            .find(|s| s.wall == w as u32)
+            .find(|s| s.wall == key)
             .map(|s| s.spring)
             .unwrap_or_else(tangent_zero);
         // Eq. 15-16: overlap; eq. 17: relative velocity of the contact point.
@@ -286,7 +288,7 @@ pub(crate) fn wall_contacts(
             radius: r,
             torque: l_ang_of_scalar(
                 old.iter()
-                    .position(|s| s.wall == w as u32)
+                    .position(|s| s.wall == key)
                     .map_or(ang_zero(), |q| o[q]),
             ),
         });
@@ -299,10 +301,7 @@ pub(crate) fn wall_contacts(
         };
         f += cf.force;
         t += tangent_torque(cf.ft, &h.n) * r;
-        springs[no] = WallSpring {
-            wall: w as u32,
-            spring,
-        };
+        springs[no] = WallSpring { wall: key, spring };
         if let Some(rolls) = rolls.as_mut() {
             let m_r = l_ang_scalar(c.roll);
             t += m_r;
@@ -314,7 +313,7 @@ pub(crate) fn wall_contacts(
                 s: h.s,
                 force: -cf.force,
                 normal: cf.force.dot(&h.n),
-                shear: -cf.force.dot(&wall.direction_at(x)),
+                shear: -cf.force.dot(&wall.direction_of(&h, x)),
             };
         }
         no += 1;

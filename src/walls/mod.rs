@@ -9,7 +9,8 @@
 //! the segment (2-D, the paper's walls, [`segment`]); in 3-D the rectangle ([`rectangle`]) and
 //! the round walls of a round silo about a vertical axis ([`round`]: what they share): the
 //! cylinder ([`cylinder`], touched from inside), the cone frustum of a hopper ([`cone`]) and the
-//! disc or annulus of a gate or a flat bottom ([`disc`]).
+//! disc or annulus of a gate or a flat bottom ([`disc`]), and the triangle mesh read from an STL
+//! file ([`mesh`], [`stl`]), which alone may give a bean several contacts.
 //!
 //! In a step the wall loop ([`contacts`]) turns a hit into a force with
 //! [`crate::contact::contact_force`]; the tangential spring of a particle-wall contact is kept
@@ -23,13 +24,18 @@ pub mod contacts;
 pub mod cylinder;
 #[cfg(dim3)]
 pub mod disc;
+#[cfg(dim3)]
+pub mod facets;
 pub mod forces;
+#[cfg(dim3)]
+pub mod mesh;
 #[cfg(dim3)]
 pub mod rectangle;
 #[cfg(dim3)]
 pub mod round;
 #[cfg(not(dim3))]
 pub mod segment;
+pub mod stl;
 
 use crate::math::{Real, Vector};
 #[cfg(dim3)]
@@ -39,11 +45,20 @@ use cylinder::Cylinder;
 #[cfg(dim3)]
 use disc::Disc;
 #[cfg(dim3)]
+use mesh::Mesh;
+#[cfg(dim3)]
 use rectangle::Rectangle;
 #[cfg(dim3)]
 use round::Circle;
 #[cfg(not(dim3))]
 use segment::Segment;
+
+/// Most contacts one bean has with one wall (a mesh's several, [`Wall::hits`]).
+#[cfg(dim3)]
+pub const HITS_PER_WALL: usize = mesh::MAX_MESH_HITS;
+/// Most contacts one bean has with one wall (one in 2-D).
+#[cfg(not(dim3))]
+pub const HITS_PER_WALL: usize = 1;
 
 /// Which part of a wall a particle is closest to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,6 +89,18 @@ pub struct WallHit {
     pub part: WallPart,
 }
 
+impl WallHit {
+    /// A placeholder (no contact), to fill arrays of hits.
+    pub fn none() -> Self {
+        WallHit {
+            n: Vector::zeros(),
+            dist: Real::INFINITY,
+            s: 0.0,
+            part: WallPart::Face,
+        }
+    }
+}
+
 /// The geometry of a wall.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
@@ -92,6 +119,21 @@ pub enum Shape {
     /// A horizontal disc or annulus (3-D).
     #[cfg(dim3)]
     Disc(Disc),
+    /// A triangle mesh (3-D).
+    #[cfg(dim3)]
+    Mesh(Mesh),
+}
+
+/// Bits of a wall contact's key ([`contact_key`]) that hold the wall's index.
+pub const KEY_WALL_BITS: u32 = 10;
+
+/// The key a wall contact's springs are kept under: the wall's index `w` for a wall that gives
+/// one contact, and with a mesh's triangle `part` (its index plus one) in the bits above
+/// [`KEY_WALL_BITS`] (the reader keeps a mesh's index below 2^10 and its triangles below
+/// [`mesh::MAX_TRIANGLES`]).
+#[inline(always)]
+pub fn contact_key(w: usize, part: u32) -> u32 {
+    w as u32 | part << KEY_WALL_BITS
 }
 
 /// A wall: a shape with a name, a velocity and an on/off state.
@@ -167,6 +209,21 @@ impl Wall {
         Wall::of(name, Shape::Cone(Cone::new(axis, lower, upper)))
     }
 
+    /// A static, active triangle-mesh wall (3-D).
+    #[cfg(dim3)]
+    pub fn mesh(name: impl Into<String>, mesh: Mesh) -> Self {
+        Wall::of(name, Shape::Mesh(mesh))
+    }
+
+    /// The triangles to draw (m): a mesh's, none for any other shape.
+    pub fn triangles(&self) -> Vec<[Vector; 3]> {
+        match &self.shape {
+            #[cfg(dim3)]
+            Shape::Mesh(m) => m.triangles().collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// A static, active horizontal annulus between the radii `ri` (0 for a full disc) and `ro`
     /// about the vertical axis through `axis`, at height `z` (m) (3-D).
     #[cfg(dim3)]
@@ -188,7 +245,27 @@ impl Wall {
             Shape::Cone(c) => c.closest(x),
             #[cfg(dim3)]
             Shape::Disc(d) => d.closest(x),
+            #[cfg(dim3)]
+            Shape::Mesh(m) => m.closest(x),
         }
+    }
+
+    /// The contacts of a bean of radius `r` centred at `x` with the wall: each with the part
+    /// of its [`contact_key`] (0 for a wall that gives one contact, a mesh's triangle plus
+    /// one) and its hit, into `out`; returns how many (a mesh's several, else 0 or 1).
+    #[inline(always)]
+    pub fn hits(&self, x: &Vector, r: Real, out: &mut [(u32, WallHit); HITS_PER_WALL]) -> usize {
+        #[cfg(dim3)]
+        if let Shape::Mesh(m) = &self.shape {
+            let n = m.hits(x, r, out);
+            for o in &mut out[..n] {
+                o.0 += 1;
+            }
+            return n;
+        }
+        let h = self.closest(x);
+        out[0] = (0, h);
+        (h.dist < r) as usize
     }
 
     /// Whether the straight path from `from` to `to` goes through a face of the wall.
@@ -204,6 +281,8 @@ impl Wall {
             Shape::Cone(c) => c.crossed(from, to),
             #[cfg(dim3)]
             Shape::Disc(d) => d.crossed(from, to),
+            #[cfg(dim3)]
+            Shape::Mesh(m) => m.crossed(from, to),
         }
     }
 
@@ -217,7 +296,7 @@ impl Wall {
             #[cfg(dim3)]
             Shape::Rectangle(r) => r.corners().get(k).copied(),
             #[cfg(dim3)]
-            Shape::Cylinder(_) | Shape::Cone(_) | Shape::Disc(_) => None,
+            Shape::Cylinder(_) | Shape::Cone(_) | Shape::Disc(_) | Shape::Mesh(_) => None,
         }
     }
 
@@ -225,7 +304,7 @@ impl Wall {
     #[cfg(dim3)]
     pub fn rim(&self, k: usize) -> Option<Circle> {
         match &self.shape {
-            Shape::Rectangle(_) => None,
+            Shape::Rectangle(_) | Shape::Mesh(_) => None,
             Shape::Cylinder(c) => c.rim(k),
             Shape::Cone(c) => c.rim(k),
             Shape::Disc(d) => d.rim(k),
@@ -253,6 +332,8 @@ impl Wall {
             Shape::Cone(c) => return c.bounds(),
             #[cfg(dim3)]
             Shape::Disc(d) => return d.bounds(),
+            #[cfg(dim3)]
+            Shape::Mesh(m) => return m.bounds(),
             _ => {}
         }
         self.vertices().fold(
@@ -277,6 +358,8 @@ impl Wall {
             Shape::Cone(c) => c.z1 - c.z0,
             #[cfg(dim3)]
             Shape::Disc(d) => d.ro,
+            #[cfg(dim3)]
+            Shape::Mesh(m) => m.extent(),
         }
     }
 
@@ -304,6 +387,8 @@ impl Wall {
                 let (a, b) = (s0.max(d.ri), s1.min(d.ro));
                 Some(crate::math::PI * (b * b - a * a).max(0.0))
             }
+            #[cfg(dim3)]
+            Shape::Mesh(m) => Some(m.band_area(s0, s1)),
         }
     }
 
@@ -321,6 +406,8 @@ impl Wall {
             Shape::Cone(c) => c.point_at(s),
             #[cfg(dim3)]
             Shape::Disc(d) => d.point_at(s),
+            #[cfg(dim3)]
+            Shape::Mesh(m) => m.point_at(s),
         }
     }
 
@@ -348,13 +435,29 @@ impl Wall {
             Shape::Cone(c) => c.direction_at(x),
             #[cfg(dim3)]
             Shape::Disc(d) => d.direction_at(x),
+            #[cfg(dim3)]
+            Shape::Mesh(_) => Mesh::direction_of(&self.closest(x)),
         }
     }
 
+    /// [`Wall::direction_at`] for the hit `h` of the centre `x`: a mesh's from the hit's
+    /// normal (its triangle's upward direction), any other wall's at `x`.
+    #[inline(always)]
+    pub fn direction_of(&self, h: &WallHit, x: &Vector) -> Vector {
+        #[cfg(dim3)]
+        if let Shape::Mesh(_) = &self.shape {
+            return Mesh::direction_of(h);
+        }
+        let _ = h;
+        self.direction_at(x)
+    }
+
     /// The outline to draw: a segment's two ends, a rectangle's corners closed, a round wall's
-    /// rims with four generators (one polyline).
+    /// rims with four generators (one polyline); none for a mesh, drawn by its triangles.
     pub fn outline(&self) -> Vec<Vector> {
         match &self.shape {
+            #[cfg(dim3)]
+            Shape::Mesh(_) => return Vec::new(),
             #[cfg(dim3)]
             Shape::Cylinder(c) => return c.outline(),
             #[cfg(dim3)]
