@@ -14,7 +14,10 @@ pub mod errors;
 pub(crate) mod fields;
 pub mod materials;
 pub mod read;
+#[cfg(dim3)]
+mod read_mesh;
 mod read_silo;
+mod read_walls;
 pub(crate) mod schema;
 pub mod silo;
 #[cfg(dim3)]
@@ -127,6 +130,8 @@ pub struct Scenario {
     pub pw: ContactLaw,
     /// Extra walls (m).
     pub walls: Vec<Wall>,
+    /// The silo's walls that mesh walls take the place of (`[[walls]] replaces`), by name.
+    pub replaced_walls: Vec<String>,
     /// Explicit particles.
     pub bodies: Vec<ParticleInit>,
     /// Gravity (m/s^2).

@@ -5,9 +5,9 @@ use super::errors::{key_at, ScenarioError};
 use super::fields::Ctx;
 use super::materials::{self, Material};
 use super::read_silo::silo;
+use super::read_walls::walls;
 use super::schema::{
     ArchSec, BodySec, DischargeSec, File, FillSec, ParticlesSec, PressureSec, TimeSec, ViewSec,
-    WallSec,
 };
 use super::silo::Silo;
 use super::{DischargeMode, Fill, FillMethod, PressureConfig, Scenario, SizeClass};
@@ -15,11 +15,14 @@ use crate::engine::particles::{MassModel, ParticleInit};
 use crate::integrate::Integrator;
 use crate::math::{along_up, ang_zero, Real, Vector, DIM};
 use crate::measure::arch::ArchSettings;
-use crate::walls::Wall;
+use std::path::Path;
 
 /// Reads and validates scenario text; `default_name` is used when it has no `name`. The time
 /// step of `dt_s = "auto"` is left to [`super::time_step::resolve`].
-pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError> {
+///
+/// `base` is the folder relative files are read from (a mesh wall's `stl`): the scenario
+/// file's own.
+pub fn read_str(src: &str, default_name: &str, base: &Path) -> Result<Scenario, ScenarioError> {
     let file = parse(src)?;
     let cx = Ctx { src };
     dimension(&cx, file.dimension)?;
@@ -34,7 +37,6 @@ pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError
     let pw = cx.material("materials.particle_wall", mats.particle_wall, &material.pw)?;
     let (silo, removal_depth, wall_slide) = silo(&cx, file.silo.as_ref())?;
     let (density, mass_model, fill) = particles(&cx, file.particles, silo.as_ref())?;
-    let walls = walls(&cx, &file.walls)?;
     let bodies = bodies(&cx, &file.bodies)?;
     if fill.is_none() && bodies.is_empty() {
         return Err(cx.err("bodies", "the scenario has no particles: add `[[bodies]]` or `[particles]` with classes and a fill"));
@@ -57,6 +59,12 @@ pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError
         Some(s) => cx.positive("neighbour.skin_m", s)?,
         None => 0.3 * dmin,
     };
+    let rmax = fill
+        .iter()
+        .flat_map(|f| f.classes.iter().map(|c| 0.5 * c.diameter))
+        .chain(bodies.iter().map(|b| b.radius))
+        .fold(0.0, Real::max);
+    let (walls, replaced_walls) = walls(&cx, &file.walls, base, rmax + skin, silo.as_ref())?;
     let inflow = matches!(
         fill.as_ref().map(|f| &f.method),
         Some(FillMethod::Inflow { .. })
@@ -93,6 +101,7 @@ pub fn read_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError
         pp,
         pw,
         walls,
+        replaced_walls,
         bodies,
         gravity,
         frame_rate,
@@ -488,93 +497,6 @@ fn fill_method(
             format!("\"{o}\": use \"lattice\", \"inflow\" or \"state\""),
         )),
     }
-}
-
-/// `[[walls]]`: extra walls, each with its velocity (m/s): segments from `a_m` to `b_m` in
-/// 2-D, rectangles with a corner `corner_m` and perpendicular edges `edge_a_m`, `edge_b_m` in
-/// 3-D.
-fn walls(cx: &Ctx, ws: &[WallSec]) -> Result<Vec<Wall>, ScenarioError> {
-    let mut walls = Vec::new();
-    for (i, w) in ws.iter().enumerate() {
-        let name = w.name.clone().unwrap_or_else(|| format!("wall_{i}"));
-        let mut wall = wall_shape(cx, i, w, name)?;
-        if let Some(v) = &w.velocity_m_s {
-            wall.vel = cx.vector(&format!("walls.{i}.velocity_m_s"), v)?;
-        }
-        walls.push(wall);
-    }
-    Ok(walls)
-}
-
-/// The keys of wall `i` that give its shape in this dimension, read; the others refused.
-fn shape_keys<'a>(
-    cx: &Ctx,
-    i: usize,
-    w: &'a WallSec,
-    need: &[(&str, &'a Option<Vec<Real>>)],
-    refuse: &[(&str, bool)],
-) -> Result<Vec<Vector>, ScenarioError> {
-    if let Some((k, _)) = refuse.iter().find(|(_, present)| *present) {
-        return Err(cx.err(
-            &format!("walls.{i}.{k}"),
-            format!(
-                "is a key of {} walls; a {DIM}-D wall takes {}",
-                if DIM == 2 { "3-D" } else { "2-D" },
-                need.iter()
-                    .map(|(k, _)| format!("`{k}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        ));
-    }
-    let _ = w;
-    need.iter()
-        .map(|(k, v)| match v {
-            Some(v) => cx.vector(&format!("walls.{i}.{k}"), v),
-            None => Err(cx.err(&format!("walls.{i}"), format!("needs `{k}` (m)"))),
-        })
-        .collect()
-}
-
-/// A segment wall (2-D).
-#[cfg(not(dim3))]
-fn wall_shape(cx: &Ctx, i: usize, w: &WallSec, name: String) -> Result<Wall, ScenarioError> {
-    let refuse = [
-        ("corner_m", w.corner_m.is_some()),
-        ("edge_a_m", w.edge_a_m.is_some()),
-        ("edge_b_m", w.edge_b_m.is_some()),
-    ];
-    let v = shape_keys(cx, i, w, &[("a_m", &w.a_m), ("b_m", &w.b_m)], &refuse)?;
-    if (v[1] - v[0]).norm() <= 0.0 {
-        return Err(cx.err(&format!("walls.{i}.b_m"), "the wall's two ends coincide"));
-    }
-    Ok(Wall::new(name, v[0], v[1]))
-}
-
-/// A rectangle wall (3-D).
-#[cfg(dim3)]
-fn wall_shape(cx: &Ctx, i: usize, w: &WallSec, name: String) -> Result<Wall, ScenarioError> {
-    let refuse = [("a_m", w.a_m.is_some()), ("b_m", w.b_m.is_some())];
-    let need = [
-        ("corner_m", &w.corner_m),
-        ("edge_a_m", &w.edge_a_m),
-        ("edge_b_m", &w.edge_b_m),
-    ];
-    let v = shape_keys(cx, i, w, &need, &refuse)?;
-    let (la, lb) = (v[1].norm(), v[2].norm());
-    if la <= 0.0 || lb <= 0.0 {
-        return Err(cx.err(
-            &format!("walls.{i}"),
-            "a rectangle's edges must have a length",
-        ));
-    }
-    if v[1].dot(&v[2]).abs() > 1e-9 * la * lb {
-        return Err(cx.err(
-            &format!("walls.{i}.edge_b_m"),
-            "must be perpendicular to `edge_a_m` (the wall is a rectangle)",
-        ));
-    }
-    Ok(Wall::rectangle(name, v[0], v[1], v[2]))
 }
 
 /// `[[bodies]]`: explicit beans, each with its diameter (m), position (m), velocity (m/s) and

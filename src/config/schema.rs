@@ -204,6 +204,14 @@ pub(crate) struct WallSec {
     pub(crate) corner_m: Option<Vec<Real>>,
     pub(crate) edge_a_m: Option<Vec<Real>>,
     pub(crate) edge_b_m: Option<Vec<Real>>,
+    /// A triangle mesh's STL file, relative to the scenario's folder (3-D).
+    pub(crate) stl: Option<String>,
+    /// Metres per STL unit (1 by default; 0.001 for a file in millimetres).
+    pub(crate) stl_unit_m: Option<Real>,
+    /// Shift of the mesh after scaling (m).
+    pub(crate) offset_m: Option<Vec<Real>>,
+    /// The silo's walls a mesh takes the place of ("hopper", "wall", ...).
+    pub(crate) replaces: Option<Vec<String>>,
     pub(crate) velocity_m_s: Option<Vec<Real>>,
 }
 

@@ -10,12 +10,15 @@ use crate::scene::fill::lattice_fill;
 use crate::walls::Walls;
 
 impl Scenario {
-    /// All walls of the scene: the silo's (gate last among them) and then the extra ones. The
-    /// side walls slide upwards at [`Scenario::wall_slide`] (a surface velocity: they stay put).
+    /// All walls of the scene: the silo's (gate last among them) but those a mesh replaces,
+    /// and then the extra ones. The side walls slide upwards at [`Scenario::wall_slide`] (a surface velocity: they stay put).
     pub fn all_walls(&self) -> Walls {
         let mut w = Walls::default();
         if let Some(s) = &self.silo {
             for mut wall in s.walls() {
+                if self.replaced_walls.contains(&wall.name) {
+                    continue;
+                }
                 if self.wall_slide != 0.0 && [SIDE_WALLS.0, SIDE_WALLS.1].contains(&&*wall.name) {
                     wall.vel = along_up(self.wall_slide);
                 }

@@ -10,7 +10,8 @@ use crate::scene::placement::check_placed;
 use std::path::Path;
 
 impl Scenario {
-    /// Reads a scenario file; a state fill's `state_file` is relative to the file's folder.
+    /// Reads a scenario file; a state fill's `state_file` and a mesh's `stl` are relative to
+    /// the file's folder.
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
         let src = std::fs::read_to_string(path).map_err(|e| ScenarioError {
             key: path.display().to_string(),
@@ -21,7 +22,7 @@ impl Scenario {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let mut scn = Scenario::from_str(&src, &stem)?;
+        let mut scn = Scenario::from_str_in(&src, &stem, path.parent().unwrap_or(Path::new("")))?;
         if let Some(FillMethod::State { path: state }) = scn.fill.as_mut().map(|f| &mut f.method) {
             if state.is_relative() {
                 *state = path.parent().unwrap_or(Path::new("")).join(&*state);
@@ -30,10 +31,20 @@ impl Scenario {
         Ok(scn)
     }
 
-    /// Reads scenario text; `default_name` is used when it has no `name`.
+    /// Reads scenario text; `default_name` is used when it has no `name`; relative files (a
+    /// mesh's `stl`) are read from the working folder.
     #[allow(clippy::should_implement_trait)]
     pub fn from_str(src: &str, default_name: &str) -> Result<Scenario, ScenarioError> {
-        let mut scn = read::read_str(src, default_name)?;
+        Scenario::from_str_in(src, default_name, Path::new(""))
+    }
+
+    /// [`Scenario::from_str`] with relative files read from the folder `base`.
+    pub fn from_str_in(
+        src: &str,
+        default_name: &str,
+        base: &Path,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut scn = read::read_str(src, default_name, base)?;
         time_step::resolve(&mut scn, src)?;
         let cx = Ctx { src };
         if let (Some(fill), Some(silo)) = (&scn.fill, &scn.silo) {

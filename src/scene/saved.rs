@@ -74,7 +74,7 @@ pub fn fill_cache_path(dir: &Path, scn: &Scenario) -> std::path::PathBuf {
 
 /// A key for the settled fill of a scenario: everything that shapes the fill, hashed (FNV-1a).
 pub fn fill_cache_key(scn: &Scenario) -> String {
-    let text = format!(
+    let mut text = format!(
         "{:?}|{:?}|{:?}|{:?}|{:?}|{}|{:?}|{}|{:?}|{}|{:?}|{:?}",
         scn.silo,
         scn.fill,
@@ -89,6 +89,10 @@ pub fn fill_cache_key(scn: &Scenario) -> String {
         scn.walls.iter().map(|w| &w.shape).collect::<Vec<_>>(),
         scn.pressure.is_some()
     );
+    // (Only where a mesh replaces silo walls, so that other keys stay as they were.)
+    if !scn.replaced_walls.is_empty() {
+        text.push_str(&format!("|replaced {:?}", scn.replaced_walls));
+    }
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= b as u64;

@@ -388,16 +388,31 @@ fn index<'a>(rest: &'a [String], len: usize, key: &str) -> Result<(usize, &'a [S
     }
 }
 
-/// Makes a relative `particles.fill.state_file` absolute, from the base scenario's folder
-/// `base_dir`, so that the point's scenario finds the state from its own folder.
+/// Makes the relative files of the base scenario absolute, from its folder `base_dir`, so that
+/// the point's scenario finds them from its own folder: `particles.fill.state_file` and each
+/// `[[walls]]` mesh's `stl`.
 fn anchor_state_file(doc: &mut DocumentMut, base_dir: &Path) {
-    let Some(item) = doc
+    if let Some(item) = doc
         .get_mut("particles")
         .and_then(|p| p.get_mut("fill"))
         .and_then(|f| f.get_mut("state_file"))
-    else {
-        return;
-    };
+    {
+        anchor(item, base_dir);
+    }
+    if let Some(walls) = doc
+        .get_mut("walls")
+        .and_then(|w| w.as_array_of_tables_mut())
+    {
+        for w in walls.iter_mut() {
+            if let Some(item) = w.get_mut("stl") {
+                anchor(item, base_dir);
+            }
+        }
+    }
+}
+
+/// A relative path string made absolute from `base_dir`, its comments kept.
+fn anchor(item: &mut Item, base_dir: &Path) {
     let Some(Value::String(old)) = item.as_value() else {
         return;
     };
