@@ -1,5 +1,5 @@
 //! Command line (clap): `siloflow` (default scene), `siloflow run`, `siloflow check`,
-//! `siloflow bench`, and (2-D crate) `siloflow sweep`, `siloflow collect`, `siloflow render`
+//! `siloflow mesh`, `siloflow bench`, and (2-D crate) `siloflow sweep`, `siloflow collect`, `siloflow render`
 //! and `siloflow figure`.
 
 use crate::config::check::check;
@@ -31,6 +31,18 @@ enum Command {
     Check {
         /// Scenario file (TOML).
         scenario: PathBuf,
+    },
+    /// Write a 3-D scenario's silo walls (all but the gate) as one STL mesh, to edit in CAD
+    /// and read back as a `[[walls]]` entry with `stl` and `replaces`.
+    Mesh {
+        /// Scenario file (TOML), 3-D.
+        scenario: PathBuf,
+        /// Facets round each round wall (its rims cut into this many arcs).
+        #[arg(long, default_value_t = 48)]
+        facets: usize,
+        /// The STL file to write (ASCII).
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Benchmarks: work-precision of the integrators, validation against physics.
     Bench {
@@ -161,6 +173,7 @@ pub fn dimension_of_args() -> i64 {
     let scenario = match Cli::try_parse().map(|c| c.command) {
         Ok(Some(Command::Run(a))) => a.scenario,
         Ok(Some(Command::Check { scenario })) => scenario,
+        Ok(Some(Command::Mesh { scenario, .. })) => scenario,
         Ok(Some(Command::Bench {
             what: BenchCommand::Kernels { scenario, .. },
         })) => scenario,
@@ -201,6 +214,14 @@ pub fn main() -> i32 {
                 }
             }
         },
+        Some(Command::Mesh {
+            scenario,
+            facets,
+            out,
+        }) => match Scenario::from_path(&scenario) {
+            Err(e) => fail_scenario(e),
+            Ok(scn) => write_mesh(&scn, facets, &out),
+        },
         Some(Command::Bench { what }) => bench(what),
         #[cfg(not(dim3))]
         Some(Command::Sweep(args)) => crate::app::sweep::sweep(args),
@@ -224,6 +245,46 @@ pub fn main() -> i32 {
             run(scn, args, &out)
         }
     }
+}
+
+/// `siloflow mesh`: the scene's silo walls but the gate, faceted
+/// ([`crate::walls::facets`]), as one ASCII STL solid.
+#[cfg(dim3)]
+fn write_mesh(scn: &Scenario, facets: usize, out: &Path) -> i32 {
+    let walls = scn.all_walls();
+    let tris: Vec<crate::walls::stl::Triangle> = walls
+        .list
+        .iter()
+        .filter(|w| w.name != "gate")
+        .flat_map(|w| crate::walls::facets::facets(w, facets))
+        .map(|t| t.map(|v| [v.x, v.y, v.z]))
+        .collect();
+    if tris.is_empty() {
+        eprintln!(
+            "error: {} has no wall to write (its silo's gate alone, or no silo)",
+            scn.name
+        );
+        return 2;
+    }
+    let text = crate::walls::stl::write_ascii(&scn.name, &tris);
+    if let Err(e) = std::fs::write(out, text) {
+        eprintln!("error: cannot write {}: {e}", out.display());
+        return 1;
+    }
+    eprintln!(
+        "siloflow: wrote {} triangles of {}'s walls (all but the gate) to {} (metres)",
+        tris.len(),
+        scn.name,
+        out.display()
+    );
+    0
+}
+
+/// A 2-D scene has no mesh.
+#[cfg(not(dim3))]
+fn write_mesh(_scn: &Scenario, _facets: usize, _out: &Path) -> i32 {
+    eprintln!("error: `mesh` writes a 3-D silo's walls: give it a scenario with `dimension = 3`");
+    2
 }
 
 /// The benchmarks and studies are the 2-D engine's (the reference scene, the paper's silo).

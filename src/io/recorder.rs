@@ -135,9 +135,30 @@ impl Logger {
         let fixed: Vec<Vec<[f32; 3]>> = s
             .walls
             .iter()
-            .filter(|w| w.name != "gate")
+            .filter(|w| w.name != "gate" && !w.points.is_empty())
             .map(|w| w.points.clone())
             .collect();
+        // A mesh wall's edges, each once, thin (a mesh has many).
+        let mut edges: Vec<[[f32; 3]; 2]> = s
+            .walls
+            .iter()
+            .flat_map(|w| &w.triangles)
+            .flat_map(|t| (0..3).map(move |k| [t[k], t[(k + 1) % 3]]))
+            .map(|[a, b]| if a < b { [a, b] } else { [b, a] })
+            .collect();
+        edges.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        edges.dedup();
+        if !edges.is_empty() {
+            let strips: Vec<Vec<[f32; 3]>> = edges.iter().map(|e| e.to_vec()).collect();
+            self.strips(
+                "silo/mesh",
+                &strips,
+                [0.0003],
+                [[90, 90, 90, 255]],
+                true,
+                DRAW_CONTACTS,
+            )?;
+        }
         self.strips(
             "silo/walls",
             &fixed,

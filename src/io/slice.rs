@@ -19,7 +19,10 @@ pub struct Slice {
 impl Slice {
     /// The plane through the middle of the walls' extent in y.
     pub fn of_walls(walls: &[WallGeom]) -> Option<Slice> {
-        let ys = walls.iter().flat_map(|w| w.points.iter().map(|p| p[1]));
+        let ys = walls.iter().flat_map(|w| {
+            let corners = w.triangles.iter().flatten();
+            w.points.iter().chain(corners).map(|p| p[1])
+        });
         let (lo, hi) = ys.fold((f32::MAX, f32::MIN), |(a, b), y| (a.min(y), b.max(y)));
         (lo <= hi).then_some(Slice { y: 0.5 * (lo + hi) })
     }
@@ -32,6 +35,26 @@ impl Slice {
         let xz = |p: &[f32; 3]| [p[0], p[2]];
         let mut out = Vec::new();
         for w in walls {
+            // A mesh: each triangle's cut, the segment between the points where its edges
+            // cross the plane.
+            for t in &w.triangles {
+                let cut: Vec<[f32; 2]> = (0..3)
+                    .filter_map(|k| {
+                        let (a, b) = (t[k], t[(k + 1) % 3]);
+                        let (fa, fb) = (a[1] - self.y, b[1] - self.y);
+                        ((fa < 0.0) != (fb < 0.0)).then(|| {
+                            let u = fa / (fa - fb);
+                            [a[0] + (b[0] - a[0]) * u, a[2] + (b[2] - a[2]) * u]
+                        })
+                    })
+                    .collect();
+                if cut.len() == 2 {
+                    out.push(cut);
+                }
+            }
+            if w.points.is_empty() {
+                continue;
+            }
             let before = out.len();
             for s in w.points.windows(2) {
                 if on(&s[0]) && on(&s[1]) {
@@ -77,6 +100,7 @@ mod tests {
         WallGeom {
             name: name.into(),
             points,
+            triangles: Vec::new(),
         }
     }
 

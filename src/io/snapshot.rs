@@ -9,6 +9,8 @@ pub struct WallGeom {
     pub name: String,
     /// Its outline (m), in 3-D coordinates ([`crate::math::project`]; z = 0 in 2-D).
     pub points: Vec<[f32; 3]>,
+    /// A mesh wall's triangles (m), drawn by their edges; empty for any other wall.
+    pub triangles: Vec<[[f32; 3]; 3]>,
 }
 
 /// Static description of the scene, sent once first.

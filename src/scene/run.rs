@@ -184,6 +184,11 @@ fn scene_info(scene: &Scene, scn: &Scenario) -> SceneInfo {
             .map(|wl| WallGeom {
                 name: wl.name.clone(),
                 points: wl.outline().iter().map(project).collect(),
+                triangles: wl
+                    .triangles()
+                    .iter()
+                    .map(|t| t.each_ref().map(project))
+                    .collect(),
             })
             .collect(),
         class_diameters: scn.class_diameters().iter().map(|&d| d as f32).collect(),
