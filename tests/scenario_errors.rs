@@ -350,3 +350,13 @@ b_m = [0.2, 0.05]
         assert!(e.message.contains(part), "{part}: {e}");
     }
 }
+
+#[test]
+fn a_mesh_wall_in_2d_is_refused_as_3d_only() {
+    let e = err(&format!("{GOOD}\n[[walls]]\nstl = \"hopper.stl\"\n"));
+    assert_eq!(e.key, "walls.0.stl", "{e}");
+    assert!(
+        e.message.contains("3-D") && e.message.contains("dimension = 3"),
+        "{e}"
+    );
+}

@@ -348,6 +348,7 @@ scene_tests_3d! {
     silo3d_arching: "silo3d_arching.toml",
     silo3d_constant: "silo3d_constant.toml",
     silo3d_fill: "silo3d_fill.toml",
+    silo3d_mesh: "silo3d_mesh.toml",
     silo3d_small: "silo3d_small.toml",
     slot_silo: "slot_silo.toml",
 }
