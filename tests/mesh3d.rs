@@ -9,15 +9,18 @@ extern crate siloflow3d as siloflow;
 
 use siloflow::config::Scenario;
 use siloflow::contact::{ContactLaw, Damping};
-use siloflow::engine::particles::{MassModel, ParticleInit, Particles};
+use siloflow::engine::particles::{MassModel, Particles};
 use siloflow::engine::World;
 use siloflow::integrate::Integrator;
 use siloflow::math::{Real, Vector};
+use siloflow::walls::facets::{facets, of_walls};
 use siloflow::walls::forces::WallForce;
 use siloflow::walls::mesh::Mesh;
-use siloflow::walls::{facets::facets, stl, Wall, Walls};
+use siloflow::walls::{stl, Wall, Walls};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+
+mod pile3d;
 
 const G: Real = 9.81;
 
@@ -69,31 +72,8 @@ fn a_pile_in_a_faceted_cylinder_on_a_faceted_floor_weighs_its_weight_on_the_mesh
     let mut walls = Walls::default();
     walls.push(Wall::mesh("silo", mesh));
     let mut p = Particles::default();
-    let a = 0.0082;
-    let mut k = 0u32;
-    'fill: for layer in 0.. {
-        for i in -4..=4 {
-            for j in -4..=4 {
-                let (x, y) = (i as Real * a, j as Real * a);
-                if x.hypot(y) > radius - 0.0045 {
-                    continue;
-                }
-                let jitter = ((k * 2654435761u32) % 1000) as Real * 1e-7;
-                let r = if k.is_multiple_of(2) { 0.003 } else { 0.00375 };
-                let init = ParticleInit {
-                    radius: r,
-                    pos: Vector::new(x + jitter, y - jitter, 0.005 + layer as Real * a),
-                    vel: Vector::zeros(),
-                    omega: Vector::zeros(),
-                    class: 0,
-                };
-                p.push(&init, 1033.0, MassModel::Sphere);
-                k += 1;
-                if p.len() == 300 {
-                    break 'fill;
-                }
-            }
-        }
+    for init in pile3d::cylinder_pile(radius, 300) {
+        p.push(&init, 1033.0, MassModel::Sphere);
     }
     let mut w = World::new(
         p,
@@ -138,12 +118,9 @@ fn a_pile_in_a_faceted_cylinder_on_a_faceted_floor_weighs_its_weight_on_the_mesh
 #[test]
 fn the_shipped_mesh_is_what_siloflow_mesh_writes_for_the_round_silo() {
     let round = Scenario::from_path(&scenario("silo3d_small.toml")).unwrap();
-    let written: Vec<stl::Triangle> = round
-        .all_walls()
-        .list
-        .iter()
-        .filter(|w| w.name != "gate")
-        .flat_map(|w| facets(w, 48))
+    // (What `siloflow mesh` writes.)
+    let written: Vec<stl::Triangle> = of_walls(&round.all_walls(), 48)
+        .into_iter()
         .map(|t| t.map(|v| [v.x, v.y, v.z]))
         .collect();
     let shipped = stl::read(&scenario("meshes/silo3d_small.stl")).unwrap();
@@ -284,12 +261,25 @@ fn the_reader_names_what_does_not_make_a_mesh_wall() {
         e.key == "walls.0.corner_m" && e.message.contains("STL"),
         "{e}"
     );
-    // A triangle without area (its corners on one line) is refused with its index.
+    // A mesh smaller than the `[silo]` the lattice is placed in cuts into the fill.
+    let e = err(&src.replace("stl_unit_m = 1.0", "stl_unit_m = 0.9"));
+    assert!(
+        e.key == "particles.fill" && e.message.contains("mesh wall cuts into the lattice"),
+        "{e}"
+    );
+    // A mesh does not slide as the side walls it replaces would.
+    let e = err(&src.replace("[silo]\n", "[silo]\nwall_slide_m_s = 0.002\n"));
+    assert!(
+        e.key == "silo.wall_slide_m_s" && e.message.contains("\"silo\""),
+        "{e}"
+    );
+    // Corners that are not numbers are refused with the triangle's index (slivers without
+    // area are left out).
     let dir = std::env::temp_dir().join(format!("siloflow-mesh3d-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let flat = [
         [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-        [[0.0; 3], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]],
+        [[0.0; 3], [f64::INFINITY, 1.0, 1.0], [2.0, 2.0, 2.0]],
     ];
     std::fs::write(dir.join("bad.stl"), stl::write_binary(&flat)).unwrap();
     let e = Scenario::from_str_in(
@@ -300,9 +290,9 @@ fn the_reader_names_what_does_not_make_a_mesh_wall() {
         &dir,
     )
     .map(|_| ())
-    .expect_err("a triangle without area");
+    .expect_err("a corner that is not a number");
     assert!(
-        e.key == "walls.0.stl" && e.message.contains("triangle 1") && e.message.contains("no area"),
+        e.key == "walls.0.stl" && e.message.contains("triangle 1") && e.message.contains("finite"),
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -18,6 +18,8 @@ use siloflow::measure::pressure::WallPressure;
 use siloflow::walls::forces::WallForce;
 use siloflow::walls::{Wall, Walls};
 
+mod pile3d;
+
 const G: Real = 9.81;
 const RHO: Real = 1033.0;
 
@@ -149,31 +151,7 @@ fn a_pile_in_a_cylinder_on_a_disc_floor_weighs_its_weight_on_the_walls() {
         Wall::cylinder("wall", o, radius, (0.0, 0.3)),
         Wall::disc("floor", o, 0.0, (0.0, radius)),
     ];
-    let mut inits = Vec::new();
-    let a = 0.0082;
-    let mut k = 0u32;
-    'fill: for layer in 0.. {
-        for i in -4..=4 {
-            for j in -4..=4 {
-                let (x, y) = (i as Real * a, j as Real * a);
-                if x.hypot(y) > radius - 0.0045 {
-                    continue;
-                }
-                let jitter = ((k * 2654435761u32) % 1000) as Real * 1e-7;
-                let r = if k.is_multiple_of(2) { 0.003 } else { 0.00375 };
-                let z = 0.005 + layer as Real * a;
-                inits.push(sphere(
-                    r,
-                    Vector::new(x + jitter, y - jitter, z),
-                    Vector::zeros(),
-                ));
-                k += 1;
-                if inits.len() == 300 {
-                    break 'fill;
-                }
-            }
-        }
-    }
+    let inits = pile3d::cylinder_pile(radius, 300);
     let mut w = world(&inits, walls, Damping::Restitution(0.2), 5e-6);
     for _ in 0..90_000 {
         w.step();

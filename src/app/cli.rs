@@ -32,8 +32,8 @@ enum Command {
         /// Scenario file (TOML).
         scenario: PathBuf,
     },
-    /// Write a 3-D scenario's silo walls (all but the gate) as one STL mesh, to edit in CAD
-    /// and read back as a `[[walls]]` entry with `stl` and `replaces`.
+    /// Write a 3-D scenario's walls (all but the gate) as one STL mesh, to edit in CAD and
+    /// read back as a `[[walls]]` entry with `stl` and `replaces`.
     Mesh {
         /// Scenario file (TOML), 3-D.
         scenario: PathBuf,
@@ -247,23 +247,21 @@ pub fn main() -> i32 {
     }
 }
 
-/// `siloflow mesh`: the scene's silo walls but the gate, faceted
-/// ([`crate::walls::facets`]), as one ASCII STL solid.
+/// `siloflow mesh`: the scene's walls but the gate, faceted ([`crate::walls::facets`]; a
+/// mesh wall's own triangles), as one ASCII STL solid.
 #[cfg(dim3)]
 fn write_mesh(scn: &Scenario, facets: usize, out: &Path) -> i32 {
-    let walls = scn.all_walls();
-    let tris: Vec<crate::walls::stl::Triangle> = walls
-        .list
-        .iter()
-        .filter(|w| w.name != "gate")
-        .flat_map(|w| crate::walls::facets::facets(w, facets))
+    use crate::walls::facets::{of_walls, MIN_FACETS};
+    if facets < MIN_FACETS {
+        eprintln!("error: --facets {facets}: a round wall needs at least {MIN_FACETS} facets round (48 by default)");
+        return 2;
+    }
+    let tris: Vec<crate::walls::stl::Triangle> = of_walls(&scn.all_walls(), facets)
+        .into_iter()
         .map(|t| t.map(|v| [v.x, v.y, v.z]))
         .collect();
     if tris.is_empty() {
-        eprintln!(
-            "error: {} has no wall to write (its silo's gate alone, or no silo)",
-            scn.name
-        );
+        eprintln!("error: {} has no wall but the gate to write", scn.name);
         return 2;
     }
     let text = crate::walls::stl::write_ascii(&scn.name, &tris);

@@ -130,8 +130,9 @@ pub struct Scenario {
     pub pw: ContactLaw,
     /// Extra walls (m).
     pub walls: Vec<Wall>,
-    /// The silo's walls that mesh walls take the place of (`[[walls]] replaces`), by name.
-    pub replaced_walls: Vec<String>,
+    /// The silo's walls that mesh walls take the place of (`[[walls]] replaces`): each silo
+    /// wall's name with the mesh's.
+    pub replaced_walls: Vec<(String, String)>,
     /// Explicit particles.
     pub bodies: Vec<ParticleInit>,
     /// Gravity (m/s^2).

@@ -65,6 +65,16 @@ pub fn read_str(src: &str, default_name: &str, base: &Path) -> Result<Scenario, 
         .chain(bodies.iter().map(|b| b.radius))
         .fold(0.0, Real::max);
     let (walls, replaced_walls) = walls(&cx, &file.walls, base, rmax + skin, silo.as_ref())?;
+    let side = super::silo::SIDE_WALLS;
+    if let Some((_, mesh)) = replaced_walls
+        .iter()
+        .find(|(o, _)| wall_slide != 0.0 && (*o == side.0 || *o == side.1))
+    {
+        return Err(cx.err(
+            "silo.wall_slide_m_s",
+            format!("the side walls are replaced by the mesh \"{mesh}\", which does not slide: leave `wall_slide_m_s` out, or keep the silo's side walls"),
+        ));
+    }
     let inflow = matches!(
         fill.as_ref().map(|f| &f.method),
         Some(FillMethod::Inflow { .. })

@@ -10,22 +10,25 @@ use crate::math::{Real, Vector, DIM};
 use crate::walls::Wall;
 use std::path::Path;
 
+/// The silo walls replaced by meshes: each one's name with its mesh's.
+pub(super) type Replaced = Vec<(String, String)>;
+
 /// `[[walls]]`: extra walls, each with its velocity (m/s): segments from `a_m` to `b_m` in
 /// 2-D, rectangles with a corner `corner_m` and perpendicular edges `edge_a_m`, `edge_b_m` in
 /// 3-D, or in 3-D triangle meshes from `stl` files (read from `base`, their grids made for
 /// queries within `reach`, m), which may replace silo walls. Returns the walls and the names
-/// of the silo walls replaced.
+/// of the silo walls replaced, each with the mesh that takes its place.
 pub(super) fn walls(
     cx: &Ctx,
     ws: &[WallSec],
     base: &Path,
     reach: Real,
     silo: Option<&Silo>,
-) -> Result<(Vec<Wall>, Vec<String>), ScenarioError> {
+) -> Result<(Vec<Wall>, Replaced), ScenarioError> {
     let mut walls = Vec::new();
     // (Only a 3-D mesh replaces silo walls.)
     #[cfg_attr(not(dim3), allow(unused_mut))]
-    let mut replaced = Vec::<String>::new();
+    let mut replaced = Replaced::new();
     let _ = (base, reach, silo);
     for (i, w) in ws.iter().enumerate() {
         let name = w.name.clone().unwrap_or_else(|| format!("wall_{i}"));
@@ -38,13 +41,13 @@ pub(super) fn walls(
             #[cfg(dim3)]
             {
                 let (wall, r) = super::read_mesh::mesh_wall(cx, i, w, name, base, reach, silo)?;
-                if let Some(dup) = r.iter().find(|n| replaced.contains(n)) {
+                if let Some(dup) = r.iter().find(|n| replaced.iter().any(|(o, _)| o == *n)) {
                     return Err(cx.err(
                         &format!("walls.{i}.replaces"),
                         format!("\"{dup}\" is replaced by an earlier mesh already: name it once"),
                     ));
                 }
-                replaced.extend(r);
+                replaced.extend(r.into_iter().map(|o| (o, wall.name.clone())));
                 wall
             }
         } else {

@@ -16,7 +16,7 @@ impl Scenario {
         let mut w = Walls::default();
         if let Some(s) = &self.silo {
             for mut wall in s.walls() {
-                if self.replaced_walls.contains(&wall.name) {
+                if self.replaced_walls.iter().any(|(o, _)| *o == wall.name) {
                     continue;
                 }
                 if self.wall_slide != 0.0 && [SIDE_WALLS.0, SIDE_WALLS.1].contains(&&*wall.name) {
@@ -29,6 +29,15 @@ impl Scenario {
             w.push(wall.clone());
         }
         w
+    }
+
+    /// The name of the wall that stands where the silo's wall `name` stood: the mesh that
+    /// replaces it, or that wall itself.
+    pub fn stand_in<'a>(&'a self, name: &'a str) -> &'a str {
+        self.replaced_walls
+            .iter()
+            .find(|(o, _)| o == name)
+            .map_or(name, |(_, m)| m.as_str())
     }
 
     /// Initial particles: the lattice fill (if any), then the explicit bodies.

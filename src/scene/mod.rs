@@ -214,7 +214,11 @@ pub fn setup(scn: &Scenario) -> Scene {
             };
             let walls: Option<Vec<_>> = names
                 .iter()
-                .map(|n| w.walls.find(n).map(|k| w.walls.list[k].clone()))
+                .map(|n| {
+                    w.walls
+                        .find(scn.stand_in(n))
+                        .map(|k| w.walls.list[k].clone())
+                })
                 .collect();
             walls.map(|walls| {
                 ArchDetector::new(
@@ -251,7 +255,8 @@ pub fn setup(scn: &Scenario) -> Scene {
         }
         _ => None,
     };
-    let (left, right) = SIDE_WALLS;
+    // (Where a mesh replaces the side walls, beans through it are named as through it.)
+    let (left, right) = (scn.stand_in(SIDE_WALLS.0), scn.stand_in(SIDE_WALLS.1));
     let boundaries = match (silo, w.walls.find(left), w.walls.find(right)) {
         (Some(s), Some(l), Some(r)) => OpenBoundaries::silo(s.span(), s.height, (l, r)),
         _ => OpenBoundaries::scene_box(&w),
@@ -369,6 +374,7 @@ impl Scene {
         }
         self.world.import(s.world)?;
         (self.world.pp, self.world.pw, self.world.dt) = (scn.pp, scn.pw, scn.dt);
+        check_mesh_reach(&self.world)?;
         check_state_placement(&self.world)
     }
 
@@ -399,4 +405,24 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// A state from another scenario may hold beans larger than this scenario's: a mesh wall,
+/// whose grid looks for beans up to the scenario's largest (plus the skin), would miss them.
+fn check_mesh_reach(w: &World) -> Result<(), String> {
+    #[cfg(dim3)]
+    for wall in &w.walls.list {
+        if let crate::walls::Shape::Mesh(m) = &wall.shape {
+            let largest = w.particles.radius.iter().copied().fold(0.0, Real::max);
+            let fits = m.reach() - w.nl.skin;
+            if largest > fits * (1.0 + 1e-12) {
+                return Err(format!(
+                    "the state holds a bean of radius {largest} m, larger than this scenario's beans (up to {fits} m), for which the mesh wall \"{}\" was made: give `[particles] classes` (or `[[bodies]]`) the state's largest size",
+                    wall.name
+                ));
+            }
+        }
+    }
+    let _ = w;
+    Ok(())
 }

@@ -206,6 +206,8 @@ pub(crate) fn check_placed(cx: &Ctx, scn: &Scenario) -> Result<(), ScenarioError
         ));
     }
     let fix = match o.other {
+        // (The lattice, the outlet and the discharge bands come from `[silo]` still.)
+        Other::Wall(k) if !walls.list[k].triangles().is_empty() => "the mesh wall cuts into the lattice fill, which is placed in the `[silo]` of the file: make `[silo]` fit inside the mesh, or scale and shift the mesh (`stl_unit_m`, `offset_m`)",
         Other::Wall(_) => "an extra `[[walls]]` segment crosses the lattice fill: move it out of the silo, or give these beans as `[[bodies]]`",
         Other::Bean(_) => "a body lies in the lattice fill (it fills the silo bottom-up): move the body above the fill or out of the silo",
     };

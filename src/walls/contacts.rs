@@ -272,6 +272,25 @@ pub(crate) fn wall_contacts(
                 continue;
             }
         }
+        // Where a mesh meets another wall edge to edge (two meshes along a seam, a mesh's
+        // edge on a round wall's rim), the point both touch at counts once, as a shared
+        // vertex does: an edge, corner or rim hit at the point of an earlier one of another
+        // wall is dropped. (Only with a mesh: the built-in walls' joints are shared rims and
+        // vertices, above.)
+        #[cfg(dim3)]
+        if h.part != WallPart::Face {
+            let pt = x - h.n * h.dist;
+            let same_point = |&(b, _, hb): &(usize, u32, Option<WallHit>)| {
+                b != w
+                    && (wall.is_mesh() || walls[b].is_mesh())
+                    && hb.is_some_and(|hb| {
+                        hb.part != WallPart::Face && (x - hb.n * hb.dist - pt).norm() < 1e-9
+                    })
+            };
+            if hits[..a].iter().any(same_point) {
+                continue;
+            }
+        }
         let mut spring = old
             .iter()
             .find(|s| s.wall == key)
@@ -434,5 +453,40 @@ mod tests {
         let (f, n) = push(&open, x, r);
         assert_eq!(n, 1);
         assert!((f.normalize() - dir).norm() < 1e-12, "{f}");
+    }
+
+    #[test]
+    fn two_meshes_meeting_at_a_convex_edge_push_once() {
+        // The floor z = 0 (y > 0) and the face y = 0 below it (z < 0), two meshes sharing the
+        // x axis: a bean round the outside of that edge (y < 0, z > 0) is closest to the edge
+        // on both, and feels it once, along the line from it, k_n times the overlap.
+        use crate::walls::mesh::Mesh;
+        let v = |x: Real, y: Real, z: Real| Vector::new(x, y, z);
+        let floor = Mesh::new(
+            &[
+                [v(-1., 0., 0.), v(1., 0., 0.), v(1., 1., 0.)],
+                [v(-1., 0., 0.), v(1., 1., 0.), v(-1., 1., 0.)],
+            ],
+            0.005,
+        )
+        .unwrap();
+        let face = Mesh::new(
+            &[
+                [v(-1., 0., 0.), v(1., 0., -1.), v(1., 0., 0.)],
+                [v(-1., 0., 0.), v(-1., 0., -1.), v(1., 0., -1.)],
+            ],
+            0.005,
+        )
+        .unwrap();
+        let mut w = Walls::default();
+        w.push(Wall::mesh("floor", floor));
+        w.push(Wall::mesh("face", face));
+        let r = 0.003;
+        let x = v(0.2, -0.0012, 0.0016);
+        let (f, n) = push(&w, x, r);
+        assert_eq!(n, 1);
+        let x_off = Vector::new(0.0, x.y, x.z);
+        let expect = x_off.normalize() * 5.6645e4 * (r - x_off.norm());
+        assert!((f - expect).norm() < 1e-9, "{f} vs {expect}");
     }
 }

@@ -6,15 +6,33 @@
 //! `k` triangles round its centre). Each ring's corners lie at r / cos(pi / k), so that every
 //! facet touches the round wall along its middle line and lies outside it elsewhere: the
 //! faceted cylinder and cone hold everything the round ones hold, and a fill placed for the
-//! round silo fits the faceted one.
+//! round silo fits the faceted one (an annulus's faceted hole is that much wider at its
+//! corners).
 
-use super::{Shape, Wall};
+use super::{Shape, Wall, Walls};
 use crate::math::{Real, Vector, PI, UP};
 
-/// The triangles of `wall` (m), round walls in `k` facets round (at least 3); none for a
-/// mesh, which has its own.
+/// Fewest facets round a round wall.
+pub const MIN_FACETS: usize = 3;
+
+/// What `siloflow mesh` writes: the triangles of every wall but the gate (which the scene
+/// opens), round walls in `k` facets round, a mesh wall's own.
+pub fn of_walls(walls: &Walls, k: usize) -> Vec<[Vector; 3]> {
+    walls
+        .list
+        .iter()
+        .filter(|w| w.name != "gate")
+        .flat_map(|w| match &w.shape {
+            Shape::Mesh(m) => m.triangles().collect(),
+            _ => facets(w, k),
+        })
+        .collect()
+}
+
+/// The triangles of `wall` (m), round walls in `k` facets round (at least [`MIN_FACETS`]);
+/// none for a mesh (see [`of_walls`]).
 pub fn facets(wall: &Wall, k: usize) -> Vec<[Vector; 3]> {
-    let k = k.max(3);
+    assert!(k >= MIN_FACETS, "{k} facets round");
     let grow = 1.0 / (PI / k as Real).cos();
     let ring = |axis: &Vector, r: Real, z: Real, i: usize| {
         let a = 2.0 * PI * (i % k) as Real / k as Real;

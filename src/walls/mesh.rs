@@ -113,6 +113,8 @@ struct Data {
     items: Vec<u32>,
     /// FNV-1a of the corners and the reach, for the fill cache and equality.
     digest: u64,
+    /// Triangles without area left out.
+    skipped: usize,
 }
 
 impl PartialEq for Mesh {
@@ -136,8 +138,9 @@ impl std::fmt::Debug for Mesh {
 }
 
 impl Mesh {
-    /// The mesh of these triangles (m), for queries within `reach` (m) of it. Errors name the
-    /// first triangle without area, or a mesh with none or with too many.
+    /// The mesh of these triangles (m), for queries within `reach` (m) of it; triangles without
+    /// area are left out ([`Mesh::skipped`]). Errors name a corner that is not a number, or a
+    /// mesh with no triangle (or none with an area) or too many.
     pub fn new(corners: &[[Vector; 3]], reach: Real) -> Result<Mesh, String> {
         if corners.is_empty() {
             return Err("the mesh has no triangle".into());
@@ -154,6 +157,7 @@ impl Mesh {
             Vector::repeat(Real::NEG_INFINITY),
         );
         let mut digest: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut skipped = 0;
         for (k, &[a, b, c]) in corners.iter().enumerate() {
             if [a, b, c].iter().any(|v| v.iter().any(|x| !x.is_finite())) {
                 return Err(format!(
@@ -163,10 +167,9 @@ impl Mesh {
             let n = (b - a).cross(&(c - a));
             let scale = (b - a).norm().max((c - a).norm());
             if n.norm() <= 1e-12 * scale * scale {
-                return Err(format!(
-                    "triangle {k} (counting from 0) has no area: its corners ({}, {}, {}) m lie on one line; remove it from the mesh",
-                    fmt(&a), fmt(&b), fmt(&c)
-                ));
+                // A sliver (CAD exports hold some): no area, no contact; left out and counted.
+                skipped += 1;
+                continue;
             }
             for v in [a, b, c] {
                 (lo, hi) = (lo.inf(&v), hi.sup(&v));
@@ -183,14 +186,24 @@ impl Mesh {
                 n: n.normalize(),
             });
         }
+        if tris.is_empty() {
+            return Err(format!(
+                "none of the mesh's {} triangles has an area (their corners lie on lines)",
+                corners.len()
+            ));
+        }
         for byte in reach.to_bits().to_le_bytes() {
             digest = (digest ^ byte as u64).wrapping_mul(0x0100_0000_01b3);
         }
         let origin = lo - Vector::repeat(reach);
         let size = hi - lo + Vector::repeat(2.0 * reach);
-        let volume = size.x * size.y * size.z;
-        let cell = reach.max((volume / MAX_CELLS as Real).cbrt());
-        let dims = [0, 1, 2].map(|d| ((size[d] / cell).ceil() as usize).max(1));
+        // Cells of the reach, larger where the box would hold more than MAX_CELLS of them.
+        let count = |cell: Real| [0, 1, 2].map(|d| ((size[d] / cell).ceil() as usize).max(1));
+        let mut cell = reach;
+        while count(cell).iter().product::<usize>() > MAX_CELLS {
+            cell *= 1.25;
+        }
+        let dims = count(cell);
         let n_cells = dims[0] * dims[1] * dims[2];
         // (cell, triangle) for every triangle that may come within the reach of a cell.
         let mut pairs: Vec<(u32, u32)> = Vec::new();
@@ -218,6 +231,13 @@ impl Mesh {
                 }
             }
         }
+        if pairs.len() > u32::MAX as usize {
+            return Err(format!(
+                "the mesh's {} triangles fill its grid {} times over: split the mesh",
+                tris.len(),
+                pairs.len()
+            ));
+        }
         // Counting sort by cell, stable: each cell's triangles stay ascending.
         let mut starts = vec![0u32; n_cells + 1];
         for &(c, _) in &pairs {
@@ -244,8 +264,14 @@ impl Mesh {
                 starts,
                 items,
                 digest,
+                skipped,
             }),
         })
+    }
+
+    /// The triangles without area that [`Mesh::new`] left out.
+    pub fn skipped(&self) -> usize {
+        self.d.skipped
     }
 
     /// Number of triangles.
@@ -345,10 +371,22 @@ impl Mesh {
             found[i] = (k, Some(h), q);
             nf = (nf + 1).min(FOUND);
         }
+        debug_assert!(
+            r <= self.d.reach,
+            "a bean of radius {r} beyond the mesh's reach"
+        );
         let mut n = 0;
         for a in 0..nf {
             let (k, h, q) = found[a];
             let h = h.unwrap();
+            // Two triangles over each other (a face exported twice) push once.
+            if h.part == WallPart::Face
+                && found[..a].iter().any(|&(_, hb, qb)| {
+                    hb.is_some_and(|hb| hb.part == WallPart::Face) && (qb - q).norm() < SAME
+                })
+            {
+                continue;
+            }
             // An edge or corner point is no local minimum where a triangle that holds it has a
             // nearer point, and is counted once where several have it as their nearest.
             if h.part == WallPart::Edge {
@@ -379,7 +417,8 @@ impl Mesh {
                 return false;
             }
             let at = from + (to - from) * (s0 / (s0 - s1));
-            closest_on(t, &at).1 || (closest_on(t, &at).0 - at).norm() < SAME
+            let (q, face) = closest_on(t, &at);
+            face || (q - at).norm() < SAME
         })
     }
 
@@ -453,11 +492,6 @@ fn clipped_area(poly: &[Vector], za: Real, zb: Real) -> Real {
         s += (band[i] - band[0]).cross(&(band[i + 1] - band[0]));
     }
     0.5 * s.norm()
-}
-
-/// A point as `x, y, z` with four significant digits.
-fn fmt(v: &Vector) -> String {
-    format!("{:.4e}, {:.4e}, {:.4e}", v.x, v.y, v.z)
 }
 
 #[cfg(test)]
@@ -672,12 +706,36 @@ mod tests {
             &Vector::new(1.5, 0.2, -0.001)
         ));
         let o = Vector::zeros();
-        let e = Mesh::new(
-            &[[o, Vector::new(1.0, 0.0, 0.0), Vector::new(2.0, 0.0, 0.0)]],
-            0.01,
-        )
-        .unwrap_err();
-        assert!(e.contains("triangle 0") && e.contains("no area"), "{e}");
+        let line = [o, Vector::new(1.0, 0.0, 0.0), Vector::new(2.0, 0.0, 0.0)];
+        let e = Mesh::new(&[line], 0.01).unwrap_err();
+        assert!(
+            e.contains("none of the mesh's 1") && e.contains("area"),
+            "{e}"
+        );
         assert!(Mesh::new(&[], 0.01).unwrap_err().contains("no triangle"));
+        // A sliver among good triangles is left out and counted.
+        let t = [o, Vector::new(1.0, 0.0, 0.0), Vector::new(0.0, 1.0, 0.0)];
+        let m = Mesh::new(&[t, line, t.map(|v| v + Vector::new(0.0, 0.0, 1.0))], 0.01).unwrap();
+        assert_eq!((m.len(), m.skipped()), (2, 1));
+        let nan = [
+            o,
+            Vector::new(Real::NAN, 0.0, 0.0),
+            Vector::new(0.0, 1.0, 0.0),
+        ];
+        let e = Mesh::new(&[t, nan], 0.01).unwrap_err();
+        assert!(e.contains("triangle 1") && e.contains("finite"), "{e}");
+        // The same face twice pushes once; a thin floor of a square kilometre keeps its grid
+        // within bounds.
+        let m = Mesh::new(&[t, t], 0.01).unwrap();
+        let mut out = [(0, m.closest(&o)); MAX_MESH_HITS];
+        assert_eq!(m.hits(&Vector::new(0.2, 0.2, 0.005), 0.01, &mut out), 1);
+        let km = [
+            o,
+            Vector::new(1000.0, 0.0, 0.0),
+            Vector::new(0.0, 1000.0, 0.0),
+        ];
+        let m = Mesh::new(&[km], 0.005).unwrap();
+        assert_eq!(m.hits(&Vector::new(10.0, 20.0, 0.004), 0.005, &mut out), 1);
+        assert!((out[0].1.dist - 0.004).abs() < 1e-12);
     }
 }

@@ -133,6 +133,10 @@ pub const KEY_WALL_BITS: u32 = 10;
 /// [`mesh::MAX_TRIANGLES`]).
 #[inline(always)]
 pub fn contact_key(w: usize, part: u32) -> u32 {
+    debug_assert!(
+        part == 0 || w < 1 << KEY_WALL_BITS,
+        "wall {w} of a mesh scene"
+    );
     w as u32 | part << KEY_WALL_BITS
 }
 
@@ -213,6 +217,16 @@ impl Wall {
     #[cfg(dim3)]
     pub fn mesh(name: impl Into<String>, mesh: Mesh) -> Self {
         Wall::of(name, Shape::Mesh(mesh))
+    }
+
+    /// Whether the wall is a triangle mesh (which may give a bean several contacts).
+    #[inline(always)]
+    pub fn is_mesh(&self) -> bool {
+        #[cfg(dim3)]
+        if let Shape::Mesh(_) = &self.shape {
+            return true;
+        }
+        false
     }
 
     /// The triangles to draw (m): a mesh's, none for any other shape.

@@ -28,15 +28,31 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<Triangle>, String> {
             return Ok(parse_binary(bytes, count));
         }
     }
+    // What a binary file of this header would be, for the messages.
+    let binary = (bytes.len() >= 84).then(|| {
+        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+        format!(
+            "as binary STL its header counts {count} triangles, {} bytes, but the file has {} (cut short?)",
+            84 + 50 * count,
+            bytes.len()
+        )
+    });
     let head = bytes.iter().skip_while(|b| b.is_ascii_whitespace());
     if head.take(5).copied().eq(*b"solid") {
-        let text = std::str::from_utf8(bytes)
-            .map_err(|e| format!("an ASCII STL file must be text: {e}"))?;
+        let text = std::str::from_utf8(bytes).map_err(|e| {
+            format!(
+                "begins with `solid` but is not text ({e}); {}",
+                binary.clone().unwrap_or_default()
+            )
+        })?;
         return parse_ascii(text);
     }
     Err(format!(
-        "not an STL file: {} bytes, neither 84 + 50 x the binary count nor text beginning with `solid`",
-        bytes.len()
+        "not an STL file: neither text beginning with `solid` nor binary{}",
+        binary.map(|b| format!(": {b}")).unwrap_or_else(|| format!(
+            " ({} bytes, under the 84 of a binary header)",
+            bytes.len()
+        ))
     ))
 }
 
@@ -107,10 +123,10 @@ fn parse_ascii(text: &str) -> Result<Vec<Triangle>, String> {
             (At::Solid, "solid") => At::Facet,
             (At::Facet, "endsolid") => At::Solid,
             (At::Facet, "facet") => {
+                // (The normal's numbers are not read: some exporters write nan for slivers.)
                 if !w.next().is_some_and(|n| n.eq_ignore_ascii_case("normal")) {
                     return Err(format!("line {line}: `facet normal nx ny nz` expected"));
                 }
-                coords(&mut w)?;
                 At::Outer
             }
             (At::Outer, "outer") => At::Vertex(0),
@@ -235,6 +251,16 @@ mod tests {
         assert!(e.contains("ends inside"), "{e}");
         let e = parse(b"hello").unwrap_err();
         assert!(e.contains("not an STL file"), "{e}");
+        // A binary file cut short says so, with its header's count.
+        let b = write_binary(&two());
+        let e = parse(&b[..b.len() - 7]).unwrap_err();
+        assert!(
+            e.contains("counts 2 triangles, 184 bytes") && e.contains("177"),
+            "{e}"
+        );
+        // A facet normal of nan (a sliver's, as some exporters write) is not read.
+        let nan = good.replacen("facet normal 0e0 0e0 1e0", "facet normal nan nan nan", 1);
+        assert_eq!(parse(nan.as_bytes()).unwrap(), two());
         let e = parse(b"solid empty\nendsolid empty\n").unwrap_err();
         assert!(e.contains("no facet"), "{e}");
     }
