@@ -30,8 +30,7 @@ pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
             0.5 * (1.0 - h * (1.0 / 6.0 - h * (1.0 / 120.0 - h / 5040.0))),
         )
     } else {
-        let t = t2.sqrt();
-        ((0.5 * t).cos(), (0.5 * t).sin() / t)
+        exact_half_turn(t2)
     };
     // The Hamilton product (c, s v) q, written out.
     let (a, b) = (
@@ -46,6 +45,17 @@ pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
     let n2 = w * w + u.norm_squared();
     let k = 0.5 * (3.0 - n2);
     Rotation::new_unchecked(nalgebra::Quaternion::new(w * k, u.x * k, u.y * k, u.z * k))
+}
+
+/// cos(theta/2) and sin(theta/2)/theta for theta^2 = `t2`: the turn of [`rotate_by`] above the
+/// series' range. Out of line and cold, so that the compiler keeps the branch: inlined, it
+/// computed the sine and cosine of every particle's step and then chose the series (the two
+/// are pure), a tenth of a 3-D step.
+#[cold]
+#[inline(never)]
+fn exact_half_turn(t2: Real) -> (Real, Real) {
+    let t = t2.sqrt();
+    ((0.5 * t).cos(), (0.5 * t).sin() / t)
 }
 
 /// A particle's orientation as integrated: a unit quaternion (body to world frame).

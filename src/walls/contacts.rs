@@ -216,8 +216,10 @@ pub(crate) fn wall_contacts(
     let mut crossed = None;
     if integ.is_verlet() {
         let before = x - v * dt;
-        for &(w, _, h) in &hits[..nh] {
-            if h.is_some_and(|h| h.part == WallPart::Face) && walls[w].crossed(&before, x) {
+        for &(w, key, h) in &hits[..nh] {
+            let part = key >> crate::walls::KEY_WALL_BITS;
+            if h.is_some_and(|h| h.part == WallPart::Face) && walls[w].crossed_at(part, &before, x)
+            {
                 crossed = Some(w);
                 break;
             }

@@ -14,11 +14,12 @@
 //! flat mesh of small triangles pushes once, a concave fold from both faces, a convex fold
 //! once, as the corner rule of the analytic walls does ([`super::contacts`]).
 //!
-//! **Search.** The triangles are binned once into a grid of cubic cells over the mesh's box
-//! grown by the mesh's reach R (the largest bean radius plus the neighbour skin: the farthest
-//! any query looks): a cell lists every triangle that may come within R of a point in it (its
-//! box grown by R overlaps the cell, and its plane passes within R plus the cell's half
-//! diagonal of the cell's centre). A query looks in the one cell that holds the centre. Beyond
+//! **Search.** The triangles are binned once into a grid of cubic cells of R/2 over the mesh's
+//! box grown by the mesh's reach R (the largest bean radius plus the neighbour skin: the
+//! farthest any query looks): a cell lists every triangle that may come within R of a point in
+//! it (its box grown by R overlaps the cell, and it passes within R plus the cell's half
+//! diagonal of the cell's centre). A query skips a listed triangle whose plane is out of reach
+//! before finding its closest point. A query looks in the one cell that holds the centre. Beyond
 //! R [`Mesh::closest`] gives R as the distance: a lower bound, which is all the wall masks
 //! need ([`crate::engine::World::update_wall_mask`]).
 //!
@@ -36,6 +37,10 @@ pub const MAX_MESH_HITS: usize = 4;
 /// Most cells in a mesh's grid: a mesh whose box holds more cells of the reach gets coarser
 /// cells (more triangles per cell).
 const MAX_CELLS: usize = 1 << 22;
+
+/// The grid's cell edge over the reach: smaller cells list fewer triangles that a query must
+/// look at (those within the reach plus the cell's half diagonal), at the cost of more cells.
+const CELL_OF_REACH: Real = 0.5;
 
 /// Distance within which two closest points are one, and a point lies on a triangle (m).
 const SAME: Real = 1e-9;
@@ -199,7 +204,7 @@ impl Mesh {
         let size = hi - lo + Vector::repeat(2.0 * reach);
         // Cells of the reach, larger where the box would hold more than MAX_CELLS of them.
         let count = |cell: Real| [0, 1, 2].map(|d| ((size[d] / cell).ceil() as usize).max(1));
-        let mut cell = reach;
+        let mut cell = CELL_OF_REACH * reach;
         while count(cell).iter().product::<usize>() > MAX_CELLS {
             cell *= 1.25;
         }
@@ -223,7 +228,9 @@ impl Mesh {
                     for l in range(2) {
                         let centre = origin
                             + Vector::new(i as Real + 0.5, j as Real + 0.5, l as Real + 0.5) * cell;
-                        if t.n.dot(&(centre - t.a)).abs() <= reach + half_diagonal {
+                        // (A point of the cell is within the reach of the triangle only if
+                        // the cell's centre is within the reach plus the half diagonal.)
+                        if (closest_on(t, &centre).0 - centre).norm() <= reach + half_diagonal {
                             let c = (l * dims[1] + j) * dims[0] + i;
                             pairs.push((c as u32, k as u32));
                         }
@@ -339,6 +346,11 @@ impl Mesh {
             part: WallPart::Face,
         };
         for &k in self.near(x) {
+            // (A triangle whose plane is no nearer than the best so far is no nearer.)
+            let t = &self.d.tris[k as usize];
+            if t.n.dot(&(x - t.a)).abs() >= best.dist {
+                continue;
+            }
             let (h, _) = self.hit_of(k as usize, x);
             if h.dist < best.dist {
                 best = h;
@@ -359,6 +371,11 @@ impl Mesh {
         let mut found = [(0u32, None::<WallHit>, Vector::zeros()); FOUND];
         let mut nf = 0;
         for &k in self.near(x) {
+            // (A triangle whose plane is a radius away or more is not touched.)
+            let t = &self.d.tris[k as usize];
+            if t.n.dot(&(x - t.a)).abs() >= r {
+                continue;
+            }
             let (h, q) = self.hit_of(k as usize, x);
             if h.dist >= r || nf == FOUND && h.dist >= found[FOUND - 1].1.unwrap().dist {
                 continue;
@@ -410,16 +427,22 @@ impl Mesh {
     /// Whether the straight path from `from` to `to` (shorter than the reach) goes through a
     /// triangle's face: its ends strictly on either side of the plane, the crossing inside.
     pub fn crossed(&self, from: &Vector, to: &Vector) -> bool {
-        self.near(to).iter().any(|&k| {
-            let t = &self.d.tris[k as usize];
-            let (s0, s1) = (t.n.dot(&(from - t.a)), t.n.dot(&(to - t.a)));
-            if !(s0 > 0.0 && s1 < 0.0 || s0 < 0.0 && s1 > 0.0) {
-                return false;
-            }
-            let at = from + (to - from) * (s0 / (s0 - s1));
-            let (q, face) = closest_on(t, &at);
-            face || (q - at).norm() < SAME
-        })
+        self.near(to)
+            .iter()
+            .any(|&k| self.crossed_triangle(k as usize, from, to))
+    }
+
+    /// Whether the straight path from `from` to `to` goes through triangle `k`'s face.
+    #[inline(always)]
+    pub fn crossed_triangle(&self, k: usize, from: &Vector, to: &Vector) -> bool {
+        let t = &self.d.tris[k];
+        let (s0, s1) = (t.n.dot(&(from - t.a)), t.n.dot(&(to - t.a)));
+        if !(s0 > 0.0 && s1 < 0.0 || s0 < 0.0 && s1 > 0.0) {
+            return false;
+        }
+        let at = from + (to - from) * (s0 / (s0 - s1));
+        let (q, face) = closest_on(t, &at);
+        face || (q - at).norm() < SAME
     }
 
     /// The mesh's box: lower and upper corners (m).

@@ -300,6 +300,18 @@ impl Wall {
         }
     }
 
+    /// [`Wall::crossed`] for the contact of key part `part` ([`Wall::hits`]): a mesh's
+    /// triangle alone (the one now touched), any other wall whole.
+    #[inline(always)]
+    pub fn crossed_at(&self, part: u32, from: &Vector, to: &Vector) -> bool {
+        #[cfg(dim3)]
+        if let (Shape::Mesh(m), true) = (&self.shape, part > 0) {
+            return m.crossed_triangle(part as usize - 1, from, to);
+        }
+        let _ = part;
+        self.crossed(from, to)
+    }
+
     /// Vertex `k` of the shape (a segment's ends, a rectangle's corners), if it has one (a
     /// round wall has none: its ends are rims, [`Wall::rim`]).
     #[inline(always)]
