@@ -146,3 +146,32 @@ fn one_turn_is_the_exponential_map_for_small_and_large_angles() {
         assert!((q.quaternion().norm() - 1.0).abs() < 1e-15, "{theta} rad");
     }
 }
+
+#[test]
+fn the_spin_mark_turns_with_the_bean() {
+    // The slice view's mark, the body x axis, of a sphere spun about +y at 20 rad/s: after t
+    // it points along (cos 20 t, 0, -sin 20 t) (a right-handed turn about y takes x to -z).
+    let spun = ParticleInit {
+        radius: 0.003,
+        pos: Vector::new(0.0, 0.0, 0.1),
+        vel: Vector::zeros(),
+        omega: Vector::new(0.0, 20.0, 0.0),
+        class: 0,
+    };
+    let mut w = world(
+        &[spun],
+        Vec::new(),
+        Vector::zeros(),
+        Integrator::VelocityVerlet,
+    );
+    for _ in 0..10_000 {
+        w.step();
+    }
+    let a = 20.0 * w.time;
+    let axis = siloflow::math::body_axis(&w.particles.rot[0]);
+    let expect = Vector::new(a.cos(), 0.0, -a.sin());
+    assert!(
+        a > 1.0 && (axis - expect).norm() < 1e-9,
+        "{axis} vs {expect}"
+    );
+}

@@ -539,7 +539,7 @@ fn teaching_views_frame_the_outlet_and_mark_the_arch() {
 }
 
 /// A 3-D silo's default layout: the 3-D view, the mid-plane slice view and the plots; the
-/// recording holds the slice's beans and the walls' cuts.
+/// recording holds the slice's beans, their spin marks and the walls' cuts.
 #[test]
 fn a_3d_silo_gets_its_mid_plane_slice() {
     if !python_rerun() {
@@ -580,7 +580,12 @@ fn a_3d_silo_gets_its_mid_plane_slice() {
         "{classes:?}"
     );
     let e = &v["entities"];
-    for ent in ["/slice/particles", "/slice/walls", "/silo/particles"] {
+    for ent in [
+        "/slice/particles",
+        "/slice/spin",
+        "/slice/walls",
+        "/silo/particles",
+    ] {
         assert!(e[ent].as_u64().unwrap_or(0) > 0, "{ent} missing: {e}");
     }
 }

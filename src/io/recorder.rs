@@ -281,6 +281,20 @@ impl Logger {
                 .with_colors(near.iter().map(|&i| colours[i]))
                 .with_draw_order(DRAW_BEANS);
             self.rec.log("slice/particles", &p)?;
+            // Spin marks: on each bean a line from its centre along its body x axis as the
+            // slice plane shows it (shorter as the axis turns out of the plane), so a rolling
+            // bean is seen to turn, as marked beans behind a glass wall are.
+            if f.axis.len() == f.pos.len() {
+                let marks = near.iter().map(|&i| {
+                    let (c, a, r) = (f.pos[i], f.axis[i], 0.85 * f.radius[i]);
+                    [[c[0], -c[2]], [c[0] + r * a[0], -(c[2] + r * a[2])]]
+                });
+                let s = rerun::LineStrips2D::new(marks)
+                    .with_radii([0.0003])
+                    .with_colors([[25, 25, 25, 255]])
+                    .with_draw_order(DRAW_CONTACTS);
+                self.rec.log("slice/spin", &s)?;
+            }
         }
         let radii = f.radius.iter().copied();
         self.points("silo/particles", &f.pos, radii, colours, DRAW_BEANS)?;

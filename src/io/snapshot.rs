@@ -86,6 +86,9 @@ pub struct Frame {
     pub pos: Vec<[f32; 3]>,
     /// Radii (m).
     pub radius: Vec<f32>,
+    /// Each bean's body x axis (unit, [`crate::math::body_axis`]) in 3-D coordinates, for the
+    /// spin marks of a 3-D scene's slice; empty in 2-D.
+    pub axis: Vec<[f32; 3]>,
     /// Size class of each particle.
     pub class: Vec<u16>,
     /// Stratum of each particle (0 none yet, 1 or 2).

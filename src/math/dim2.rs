@@ -23,6 +23,12 @@ pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
 /// bitwise as they were.
 pub type Orientation = Real;
 
+/// Where a particle's body x axis points (unit): (cos theta, sin theta).
+#[inline(always)]
+pub fn body_axis(q: &Orientation) -> Vector {
+    Vector::new(q.cos(), q.sin())
+}
+
 /// The orientation of a particle at rest as placed: angle 0 (rad).
 #[inline(always)]
 pub fn orientation_identity() -> Orientation {

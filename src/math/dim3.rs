@@ -61,6 +61,13 @@ fn exact_half_turn(t2: Real) -> (Real, Real) {
 /// A particle's orientation as integrated: a unit quaternion (body to world frame).
 pub type Orientation = Rotation;
 
+/// Where a particle's body x axis points (unit, world frame): the mark the slice view draws on
+/// each bean, so that its spin can be seen.
+#[inline(always)]
+pub fn body_axis(q: &Orientation) -> Vector {
+    q * Vector::x()
+}
+
 /// The orientation of a particle as placed: the identity rotation.
 #[inline(always)]
 pub fn orientation_identity() -> Orientation {

@@ -26,10 +26,11 @@ pub struct SegmentSummary {
     pub wall: String,
     /// Segment index from the wall's end `a` (the lower end of the silo's walls).
     pub index: usize,
-    /// Segment start point (m).
-    pub a_m: [Real; 2],
-    /// Segment end point (m).
-    pub b_m: [Real; 2],
+    /// Segment start point (m): (x, y) in 2-D, (x, y, z) in 3-D (a round wall's band at
+    /// azimuth 0, a mesh's on its box's vertical centre line).
+    pub a_m: Vec<Real>,
+    /// Segment end point (m), as `a_m`.
+    pub b_m: Vec<Real>,
     /// Mean normal pressure (Pa).
     pub mean_normal_pressure_pa: Real,
     /// Mean shear pressure (Pa).
@@ -200,8 +201,8 @@ impl WallPressure {
                 out.push(SegmentSummary {
                     wall: wall.name.clone(),
                     index: i,
-                    a_m: [a.x, a.y],
-                    b_m: [b.x, b.y],
+                    a_m: a.iter().copied().collect(),
+                    b_m: b.iter().copied().collect(),
                     mean_normal_pressure_pa: self.to_pa(world, k, i, self.win_n[q], self.win_steps),
                     mean_shear_pressure_pa: self.to_pa(world, k, i, self.win_s[q], self.win_steps),
                 });

@@ -1,7 +1,7 @@
 //! The snapshot of a scene sent to the recorder at each output frame.
 
 use crate::io::snapshot::{Frame, OutletView};
-use crate::math::{project, Real};
+use crate::math::{body_axis, project, Real, DIM};
 
 use super::Scene;
 
@@ -69,6 +69,11 @@ pub fn frame(sc: &Scene, max_overlap_ratio: Real) -> Frame {
         ids: p.id.clone(),
         pos: p.pos.iter().map(project).collect(),
         radius: p.radius.iter().map(|&r| r as f32).collect(),
+        axis: if DIM == 3 {
+            p.rot.iter().map(|q| project(&body_axis(q))).collect()
+        } else {
+            Vec::new()
+        },
         class: p.class.clone(),
         stratum: p.stratum.clone(),
         kinetic_energy: p.kinetic_energy(),
