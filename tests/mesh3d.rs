@@ -136,6 +136,12 @@ fn the_shipped_mesh_is_what_siloflow_mesh_writes_for_the_round_silo() {
         .map(|w| w.name.clone())
         .collect();
     assert_eq!(names, ["gate", "silo"]);
+    // `siloflow check` says what the mesh is and what it replaces.
+    let rep = siloflow::config::check::check(&scn).to_string();
+    assert!(
+        rep.contains("wall silo: a mesh of 192 triangles (0 without area left out), in place of the silo's hopper, wall"),
+        "{rep}"
+    );
 }
 
 /// Runs a 3-D scenario for `duration` s after t = 0 (1 thread) from its settled fill; returns

@@ -202,6 +202,10 @@ pub fn main() -> i32 {
             Err(e) => fail_scenario(e),
             Ok(scn) => {
                 let rep = check(&scn);
+                // A mesh's slivers are left out: said at every run, not only by `check`.
+                for line in rep.meshes.iter().filter(|l| !l.contains("(0 without area")) {
+                    eprintln!("siloflow: {line}");
+                }
                 print!("{rep}");
                 if let Err(e) = scene::check_start(&scn) {
                     eprintln!("error: {e}");

@@ -75,6 +75,8 @@ pub struct CheckReport {
     pub min_contact_time: Real,
     /// How an automatic dt was chosen.
     pub dt_auto: Option<(Real, Real)>,
+    /// One line per mesh wall: its triangles, those left out, what it replaces, its reach.
+    pub meshes: Vec<String>,
 }
 
 impl CheckReport {
@@ -211,6 +213,44 @@ pub fn check(scn: &Scenario) -> CheckReport {
         contacts,
         stable_dt,
         dt_auto: scn.dt_auto,
+        meshes: mesh_lines(scn),
+    }
+}
+
+/// The report's line for each mesh wall (3-D).
+fn mesh_lines(scn: &Scenario) -> Vec<String> {
+    #[cfg(dim3)]
+    return scn
+        .walls
+        .iter()
+        .filter_map(|w| match &w.shape {
+            crate::walls::Shape::Mesh(m) => {
+                let replaced: Vec<&str> = scn
+                    .replaced_walls
+                    .iter()
+                    .filter(|(_, by)| *by == w.name)
+                    .map(|(o, _)| o.as_str())
+                    .collect();
+                Some(format!(
+                    "wall {}: a mesh of {} triangles ({} without area left out){}, searched within {:.3e} m of each bean centre",
+                    w.name,
+                    m.len(),
+                    m.skipped(),
+                    if replaced.is_empty() {
+                        String::new()
+                    } else {
+                        format!(", in place of the silo's {}", replaced.join(", "))
+                    },
+                    m.reach()
+                ))
+            }
+            _ => None,
+        })
+        .collect();
+    #[cfg(not(dim3))]
+    {
+        let _ = scn;
+        Vec::new()
     }
 }
 
@@ -232,6 +272,9 @@ impl fmt::Display for CheckReport {
         }
         for (d, m) in &self.masses {
             writeln!(f, "  particle {d:.4} m: mass {m:.4e} kg")?;
+        }
+        for line in &self.meshes {
+            writeln!(f, "  {line}")?;
         }
         writeln!(
             f,

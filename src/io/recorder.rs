@@ -507,7 +507,7 @@ pub fn spawn(
                     Message::Scene(s) => lg.scene(s),
                     Message::Frame(f) => {
                         report.frames += 1;
-                        lg.frame(f)
+                        lg.frame(*f)
                     }
                     Message::Pressure { t, walls } => lg.pressure(t, walls),
                     Message::Arch {

@@ -126,8 +126,8 @@ pub struct Frame {
 pub enum Message {
     /// Scene description, first.
     Scene(SceneInfo),
-    /// An output frame.
-    Frame(Frame),
+    /// An output frame (boxed: the other messages are small).
+    Frame(Box<Frame>),
     /// Wall pressures averaged since the previous frame.
     Pressure {
         /// Time (s).

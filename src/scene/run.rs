@@ -389,7 +389,7 @@ impl<'a> Loop<'a> {
         let f = frame(scene, scan.0);
         let g = self.watch.check(scene, scan);
         let t = f.t;
-        let _ = self.tx.send(Message::Frame(f));
+        let _ = self.tx.send(Message::Frame(Box::new(f)));
         if let Some(pr) = scene.pressure.as_mut() {
             let walls = pr.take_frame(&scene.world);
             let _ = self.tx.send(Message::Pressure { t, walls });

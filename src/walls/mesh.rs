@@ -18,10 +18,11 @@
 //! box grown by the mesh's reach R (the largest bean radius plus the neighbour skin: the
 //! farthest any query looks): a cell lists every triangle that may come within R of a point in
 //! it (its box grown by R overlaps the cell, and it passes within R plus the cell's half
-//! diagonal of the cell's centre). A query skips a listed triangle whose plane is out of reach
-//! before finding its closest point. A query looks in the one cell that holds the centre. Beyond
-//! R [`Mesh::closest`] gives R as the distance: a lower bound, which is all the wall masks
-//! need ([`crate::engine::World::update_wall_mask`]).
+//! diagonal of the cell's centre; cells grow where the box would hold more than 2^22). A query
+//! looks in the one cell that holds the centre, and skips a listed triangle whose plane is out
+//! of reach before finding its closest point. Beyond R [`Mesh::closest`] gives R as the
+//! distance: a lower bound, which is all the wall masks need
+//! ([`crate::engine::World::update_wall_mask`]).
 //!
 //! **Pressure.** The wall coordinate is the height of the closest point above the mesh's
 //! lowest point, so the pressure bands of a mesh are height bands, and a band's area is the
@@ -34,8 +35,8 @@ use std::sync::Arc;
 /// Most hits one bean gets from one mesh.
 pub const MAX_MESH_HITS: usize = 4;
 
-/// Most cells in a mesh's grid: a mesh whose box holds more cells of the reach gets coarser
-/// cells (more triangles per cell).
+/// Most cells in a mesh's grid: a mesh whose box would hold more cells of half the reach gets
+/// coarser cells (more triangles per cell).
 const MAX_CELLS: usize = 1 << 22;
 
 /// The grid's cell edge over the reach: smaller cells list fewer triangles that a query must
