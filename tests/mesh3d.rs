@@ -303,3 +303,115 @@ fn the_reader_names_what_does_not_make_a_mesh_wall() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A 6 mm bean released on a plane inclined by theta about y, the plane a mesh of triangles of
+/// 4 mm (a bean rolls over an edge every few millimetres), with sliding friction `mu` and
+/// rolling friction `mu_r`, from over a corner where six triangles meet; returns its
+/// displacement down the slope after settling (m), its acceleration (m/s^2) and the slip ratio
+/// |v - (w x r_c)| / |v| at the end.
+fn mesh_incline(theta: Real, mu: Real, mu_r: Real) -> (Real, Real, Real) {
+    let r: Real = 0.003;
+    let (c, s) = (theta.cos(), theta.sin());
+    let down = Vector::new(c, 0.0, -s);
+    let nrm = Vector::new(s, 0.0, c);
+    let a = 0.004;
+    let at =
+        |i: usize, j: usize| down * (i as Real * a) + Vector::new(0.0, j as Real * a - 0.02, 0.0);
+    let tris: Vec<[Vector; 3]> = (0..150)
+        .flat_map(|i| (0..10).map(move |j| (i, j)))
+        .flat_map(|(i, j)| {
+            [
+                [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+            ]
+        })
+        .collect();
+    let mut walls = Walls::default();
+    walls.push(Wall::mesh("slope", Mesh::new(&tris, r + 0.001).unwrap()));
+    let pw = ContactLaw {
+        mu,
+        mu_r,
+        damping: Damping::Restitution(0.3),
+        ..law(true)
+    };
+    let pp = ContactLaw {
+        mu,
+        mu_r,
+        ..law(false)
+    };
+    let mass = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * 1033.0;
+    let sink = mass * G * c / pw.kn;
+    let mut p = Particles::default();
+    let init = siloflow::engine::particles::ParticleInit {
+        radius: r,
+        pos: down * (3.0 * a) + nrm * (r - sink),
+        vel: Vector::zeros(),
+        omega: Vector::zeros(),
+        class: 0,
+    };
+    p.push(&init, 1033.0, MassModel::Sphere);
+    let mut w = World::new(
+        p,
+        walls,
+        pp,
+        pw,
+        Vector::new(0.0, 0.0, -G),
+        5e-6,
+        Integrator::VelocityVerlet,
+        0.001,
+    );
+    for _ in 0..4000 {
+        w.step();
+    }
+    let (s0, v0, t0) = (
+        w.particles.pos[0].dot(&down),
+        w.particles.vel[0].dot(&down),
+        w.time,
+    );
+    for _ in 0..40000 {
+        w.step();
+    }
+    let t = w.time - t0;
+    let s1 = w.particles.pos[0].dot(&down);
+    let acc = 2.0 * (s1 - s0 - v0 * t) / (t * t);
+    let p = &w.particles;
+    let slip = (p.vel[0] + p.omega[0].cross(&(-nrm * r))).norm() / p.vel[0].norm();
+    eprintln!(
+        "mesh incline {:.2} deg, mu {mu}, mu_r {mu_r}: moved {:.3e} m ({:.1} triangle lengths), a = {acc:.5} m/s^2",
+        theta.to_degrees(),
+        s1 - s0,
+        (s1 - s0) / a
+    );
+    (s1 - s0, acc, slip)
+}
+
+#[test]
+fn a_sphere_rolls_down_a_mesh_at_five_sevenths_g_sin_theta_and_slides_above_the_slip_angle() {
+    // Below tan(theta) = 7/2 mu it rolls without slipping, across the triangles' edges, as on a
+    // plane: 5/7 g sin(theta); above, it slides at g (sin(theta) - mu cos(theta)).
+    let (mu, theta) = (0.33, 20f64.to_radians());
+    let (_, acc, slip) = mesh_incline(theta, mu, 0.0);
+    let expect = 5.0 / 7.0 * G * theta.sin();
+    assert!(
+        (acc - expect).abs() / expect < 0.01,
+        "a = {acc}, expected {expect}"
+    );
+    assert!(slip < 0.01, "slip ratio {slip}");
+    let (mu, theta) = (0.1, 30f64.to_radians());
+    let (_, acc, slip) = mesh_incline(theta, mu, 0.0);
+    let expect = G * (theta.sin() - mu * theta.cos());
+    assert!(
+        (acc - expect).abs() / expect < 0.01,
+        "a = {acc}, expected {expect}"
+    );
+    assert!(slip > 0.1, "it should slip, slip ratio {slip}");
+}
+
+#[test]
+fn a_sphere_rests_over_a_mesh_corner_below_the_rolling_friction_angle() {
+    // tan(theta) = 0.8 mu_r, the bean over a corner that six triangles share: its springs held
+    // from one triangle to the next, it stays, as on a plane (tests/rolling3d.rs).
+    let mu_r: Real = 0.05;
+    let (ds, _, _) = mesh_incline((0.8 * mu_r).atan(), 0.5, mu_r);
+    assert!(ds.abs() < 1e-6, "it moved {ds} m down the slope");
+}

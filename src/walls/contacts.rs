@@ -11,7 +11,7 @@ use crate::math::{
 };
 use crate::parallel::SharedMut;
 use crate::walls::forces::{WallForce, WallLog};
-use crate::walls::{contact_key, WallHit, WallPart, HITS_PER_WALL};
+use crate::walls::{contact_key, WallHit, WallPart, HITS_PER_WALL, KEY_WALL_BITS};
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -232,6 +232,8 @@ pub(crate) fn wall_contacts(
     let old_rolls = rolls.as_ref().map(|r| **r);
     let mut rec = rec;
     let mut no = 0;
+    // Old entries whose springs a mesh contact on a new triangle took.
+    let mut taken = 0u8;
     for a in 0..nh {
         let (w, key, h) = (hits[a].0, hits[a].1, hits[a].2.unwrap());
         let wall = &walls[w];
@@ -293,11 +295,26 @@ pub(crate) fn wall_contacts(
                 continue;
             }
         }
-        let mut spring = old
-            .iter()
-            .find(|s| s.wall == key)
-            .map(|s| s.spring)
-            .unwrap_or_else(tangent_zero);
+        // The contact's springs of the step before: under its key, or, for a mesh contact that
+        // has moved over an edge onto the next triangle, those of the mesh's contact that no
+        // contact of this step holds (each taken once): a bean resting over a shared edge or
+        // corner, whose nearest triangle may change from step to step, keeps its friction.
+        let prev = old.iter().position(|s| s.wall == key).or_else(|| {
+            let mesh = |k: u32| k != u32::MAX && k >> KEY_WALL_BITS != 0;
+            if !mesh(key) {
+                return None;
+            }
+            let q = (0..MAX_WALL_CONTACTS).find(|&q| {
+                let k = old[q].wall;
+                taken & 1 << q == 0
+                    && mesh(k)
+                    && k & ((1 << KEY_WALL_BITS) - 1) == w as u32
+                    && !hits[..nh].iter().any(|hb| hb.1 == k)
+            })?;
+            taken |= 1 << q;
+            Some(q)
+        });
+        let mut spring = prev.map_or_else(tangent_zero, |q| old[q].spring);
         // Eq. 15-16: overlap; eq. 17: relative velocity of the contact point.
         let overlap = r - h.dist;
         let vc = v + ang_cross(omega, &(-h.n * r)) - wall.vel;
@@ -307,11 +324,7 @@ pub(crate) fn wall_contacts(
         let roll = old_rolls.map(|o| Rolling {
             w_rel: l_ang_of_scalar(omega),
             radius: r,
-            torque: l_ang_of_scalar(
-                old.iter()
-                    .position(|s| s.wall == key)
-                    .map_or(ang_zero(), |q| o[q]),
-            ),
+            torque: l_ang_of_scalar(prev.map_or(ang_zero(), |q| o[q])),
         });
         let c = force(lanes, &k, eta, l_tangent_of_scalar(spring), roll.as_ref());
         spring = l_tangent_scalar(c.spring);

@@ -3,7 +3,8 @@
 //!
 //! **Contacts.** A bean may touch several triangles of one mesh at once (two faces in a
 //! concave fold, a face and a neighbour's edge), so a mesh gives up to [`MAX_MESH_HITS`] hits
-//! ([`Mesh::hits`]), each keyed by its triangle for the tangential spring. The closest point of
+//! ([`Mesh::hits`]), each keyed by its triangle for the tangential spring (which follows a
+//! contact onto the next triangle, [`super::contacts`]). The closest point of
 //! a triangle is found as in Ericson, *Real-Time Collision Detection* (2005), sec. 5.1.5: on its
 //! face (a face hit, along the triangle's normal) or on an edge or corner (an edge hit, along
 //! the line from that point to the centre). A bean feels one contact per local minimum of its
