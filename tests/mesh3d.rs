@@ -273,6 +273,30 @@ fn the_reader_names_what_does_not_make_a_mesh_wall() {
         e.key == "particles.fill" && e.message.contains("mesh wall cuts into the lattice"),
         "{e}"
     );
+    // A file in millimetres read as metres, or the other way round, and an offset that puts
+    // the mesh beside the silo or above it: refused, naming the key to fix.
+    for (unit, what) in [("1000.0", "stl_unit_m"), ("0.001", "stl_unit_m")] {
+        let e = err(&src.replace("stl_unit_m = 1.0", &format!("stl_unit_m = {unit}")));
+        assert!(
+            e.key == format!("walls.0.{what}") && e.message.contains("millimetres"),
+            "{e}"
+        );
+    }
+    for offset in ["[1.0, 0.0, 0.0]", "[0.0, 0.0, 10.0]"] {
+        let e = err(&src.replace(
+            "stl_unit_m = 1.0",
+            &format!("stl_unit_m = 1.0\noffset_m = {offset}"),
+        ));
+        assert!(
+            e.key == "walls.0.offset_m" && e.message.contains("misses the silo"),
+            "{e}"
+        );
+    }
+    let e = err(&src.replace(
+        r#"replaces = ["hopper", "wall"]"#,
+        r#"replaces = ["hopper", "wall", "hopper"]"#,
+    ));
+    assert!(e.message.contains("named twice"), "{e}");
     // A mesh does not slide as the side walls it replaces would.
     let e = err(&src.replace("[silo]\n", "[silo]\nwall_slide_m_s = 0.002\n"));
     assert!(
@@ -414,4 +438,23 @@ fn a_sphere_rests_over_a_mesh_corner_below_the_rolling_friction_angle() {
     let mu_r: Real = 0.05;
     let (ds, _, _) = mesh_incline((0.8 * mu_r).atan(), 0.5, mu_r);
     assert!(ds.abs() < 1e-6, "it moved {ds} m down the slope");
+}
+
+#[test]
+fn a_mesh_wider_than_its_silo_holds_the_fill_as_it_spreads() {
+    // The shipped mesh scaled by 1.2 (0.12 m across, the fill placed in the 0.1 m `[silo]`):
+    // the settling beans spread to the mesh's walls, inside its footprint, not through it.
+    let src = std::fs::read_to_string(scenario("silo3d_mesh.toml"))
+        .unwrap()
+        .replace("stl_unit_m = 1.0", "stl_unit_m = 1.2");
+    let scn = Scenario::from_str_in(&src, "wide", &scenario("")).unwrap_or_else(|e| panic!("{e}"));
+    let (_, status, state) = run(&scn, 0.02);
+    assert_eq!(status, "completed");
+    let p = &state.world.particles;
+    assert_eq!(p.pos.len(), 1000);
+    let widest = p.pos.iter().map(|x| x.x.hypot(x.y)).fold(0.0, Real::max);
+    assert!(
+        widest > 0.05,
+        "the fill did not spread past the silo's radius: {widest} m"
+    );
 }

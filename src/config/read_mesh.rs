@@ -78,6 +78,19 @@ pub(super) fn mesh_wall(
             ));
         };
         let names: Vec<String> = silo.walls().into_iter().map(|w| w.name).collect();
+        if let Some((k, r)) = replaces
+            .iter()
+            .enumerate()
+            .find(|(k, r)| replaces[..*k].contains(r))
+        {
+            return Err(cx.err(
+                &key("replaces"),
+                format!(
+                    "\"{r}\" is named twice (entries {} and {k}): name each wall once",
+                    replaces.iter().position(|o| o == r).unwrap_or(0)
+                ),
+            ));
+        }
         for r in &replaces {
             if r == "gate" {
                 return Err(cx.err(
@@ -101,7 +114,38 @@ pub(super) fn mesh_wall(
             }
         }
     }
+    if let (false, Some(silo)) = (replaces.is_empty(), silo) {
+        fits_silo(cx, i, &mesh, silo)?;
+    }
     Ok((Wall::mesh(name, mesh), replaces))
+}
+
+/// A mesh that takes the place of silo walls stands where the silo does, at its size: the
+/// fill, the outlet and the discharge bands still come from `[silo]`. A unit or an offset
+/// given wrong puts it elsewhere, which is refused here (the fill's placement check then
+/// catches a mesh of the right size that cuts into it).
+fn fits_silo(cx: &Ctx, i: usize, mesh: &Mesh, silo: &Silo) -> Result<(), ScenarioError> {
+    let (lo, hi) = mesh.bounds();
+    let (span, height) = (silo.span(), silo.height);
+    let across = (hi.x - lo.x).max(hi.y - lo.y);
+    let units = "is `stl_unit_m` right (metres per file unit: 0.001 for a file in millimetres)?";
+    if across > 4.0 * span || across < 0.25 * span {
+        return Err(cx.err(
+            &format!("walls.{i}.stl_unit_m"),
+            format!("the mesh is {across:.4} m across and the silo {span} m (`[silo]`, which the fill and the outlet still come from): {units}"),
+        ));
+    }
+    let box_ = format!(
+        "x {:.4}..{:.4}, y {:.4}..{:.4}, z {:.4}..{:.4} m",
+        lo.x, hi.x, lo.y, hi.y, lo.z, hi.z
+    );
+    if !(lo.x <= 0.0 && hi.x >= 0.0 && lo.y <= 0.0 && hi.y >= 0.0) || hi.z < 0.0 || lo.z > height {
+        return Err(cx.err(
+            &format!("walls.{i}.offset_m"),
+            format!("the mesh's box ({box_}) misses the silo (its axis x = y = 0, from the outlet at z = 0 up to {height} m): shift the mesh with `offset_m` (m, after `stl_unit_m`)"),
+        ));
+    }
+    Ok(())
 }
 
 /// The check that a scene with a mesh has few enough walls for the contact keys.

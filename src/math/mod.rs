@@ -33,6 +33,13 @@ pub fn along_up(x: Real) -> Vector {
     v
 }
 
+/// A point or a velocity for a message: its components (two in 2-D, three in 3-D) with
+/// `digits` decimals, in parentheses.
+pub fn show(v: &Vector, digits: usize) -> String {
+    let parts: Vec<String> = v.iter().map(|c| format!("{c:.digits$}")).collect();
+    format!("({})", parts.join(", "))
+}
+
 /// pi, for the formulas of contact time and particle volume.
 pub const PI: Real = std::f64::consts::PI;
 

@@ -148,8 +148,9 @@ impl OpenBoundaries {
                     log.warn(
                         t,
                         format!(
-                            "bean {id} left {place}: at ({:.4}, {:.4}) m moving at ({:.3}, {:.3}) m/s, t = {t:.4} s; removed ({lost} lost so far, the summary's `lost`)",
-                            x.x, x.y, v.x, v.y
+                            "bean {id} left {place}: at {} m moving at {} m/s, t = {t:.4} s; removed ({lost} lost so far, the summary's `lost`)",
+                            crate::math::show(&x, 4),
+                            crate::math::show(&v, 3)
                         ),
                     );
                     log.lost = lost;

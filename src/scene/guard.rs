@@ -74,7 +74,7 @@ pub fn escape_check(scene: &Scene) -> Option<String> {
                 .or_else(|| w.particles.id.iter().position(|&id| id == c.id))
                 .map(|s| {
                     let x = w.particles.pos[s];
-                    format!(" (now at ({:.4}, {:.4}) m)", x.x, x.y)
+                    format!(" (now at {} m)", crate::math::show(&x, 4))
                 })
                 .unwrap_or_default();
         return Some(format!(

@@ -258,7 +258,10 @@ pub fn setup(scn: &Scenario) -> Scene {
     // (Where a mesh replaces the side walls, beans through it are named as through it.)
     let (left, right) = (scn.stand_in(SIDE_WALLS.0), scn.stand_in(SIDE_WALLS.1));
     let boundaries = match (silo, w.walls.find(left), w.walls.find(right)) {
-        (Some(s), Some(l), Some(r)) => OpenBoundaries::silo(s.span(), s.height, (l, r)),
+        (Some(s), Some(l), Some(r)) => {
+            let (span, top) = footprint(s.span(), s.height, &w.walls.list[l]);
+            OpenBoundaries::silo(span, top, (l, r))
+        }
         _ => OpenBoundaries::scene_box(&w),
     };
     Scene {
@@ -425,4 +428,22 @@ fn check_mesh_reach(w: &World) -> Result<(), String> {
     }
     let _ = w;
     Ok(())
+}
+
+/// The footprint (m) and height (m) within which a bean can only have left through the side
+/// wall `wall`: the silo's, or, where a mesh stands in for the side walls, the round footprint
+/// about the axis that holds all of the mesh, up to its top (a CAD silo need not be round).
+fn footprint(span: Real, height: Real, wall: &crate::walls::Wall) -> (Real, Real) {
+    if !wall.is_mesh() {
+        return (span, height);
+    }
+    let (lo, hi) = wall.bounds();
+    let far = |d: usize| lo[d].abs().max(hi[d].abs());
+    let across = 2.0
+        * (0..crate::math::DIM)
+            .filter(|&d| d != crate::math::UP)
+            .map(|d| far(d) * far(d))
+            .sum::<Real>()
+            .sqrt();
+    (span.max(across), height.max(hi[crate::math::UP]))
 }

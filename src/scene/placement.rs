@@ -191,10 +191,7 @@ pub(crate) fn check_placed(cx: &Ctx, scn: &Scenario) -> Result<(), ScenarioError
         if j >= lattice {
             format!("bodies.{}", j - lattice)
         } else {
-            format!(
-                "lattice bean {j} at ({:.4}, {:.4}) m",
-                p.pos[j].x, p.pos[j].y
-            )
+            format!("lattice bean {j} at {} m", crate::math::show(&p.pos[j], 4))
         }
     };
     let what = o.describe(&walls, PLACED_TOLERANCE, name);

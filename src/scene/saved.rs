@@ -59,10 +59,9 @@ pub(crate) fn check_state_placement(w: &World) -> Result<(), String> {
     let name = |j: usize| format!("particle {}", p.id[j]);
     let x = p.pos[o.bean];
     Err(format!(
-        "the state's {} at ({:.4}, {:.4}) m {}: a state holds the overlaps of its contacts under load (well below that), so this one was not saved from a run of this scenario's walls and beans: save it again from this scenario (`siloflow run --save-state`)",
+        "the state's {} at {} m {}: a state holds the overlaps of its contacts under load (well below that), so this one was not saved from a run of this scenario's walls and beans: save it again from this scenario (`siloflow run --save-state`)",
         name(o.bean),
-        x.x,
-        x.y,
+        crate::math::show(&x, 4),
         o.describe(&w.walls, STATE_TOLERANCE, name)
     ))
 }
