@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 mod pile3d;
+mod slope3d;
 
 const G: Real = 9.81;
 
@@ -335,9 +336,7 @@ fn the_reader_names_what_does_not_make_a_mesh_wall() {
 /// |v - (w x r_c)| / |v| at the end.
 fn mesh_incline(theta: Real, mu: Real, mu_r: Real) -> (Real, Real, Real) {
     let r: Real = 0.003;
-    let (c, s) = (theta.cos(), theta.sin());
-    let down = Vector::new(c, 0.0, -s);
-    let nrm = Vector::new(s, 0.0, c);
+    let (down, nrm) = slope3d::axes(theta);
     let a = 0.004;
     let at =
         |i: usize, j: usize| down * (i as Real * a) + Vector::new(0.0, j as Real * a - 0.02, 0.0);
@@ -364,7 +363,7 @@ fn mesh_incline(theta: Real, mu: Real, mu_r: Real) -> (Real, Real, Real) {
         ..law(false)
     };
     let mass = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * 1033.0;
-    let sink = mass * G * c / pw.kn;
+    let sink = mass * G * theta.cos() / pw.kn;
     let mut p = Particles::default();
     let init = siloflow::engine::particles::ParticleInit {
         radius: r,
@@ -384,51 +383,23 @@ fn mesh_incline(theta: Real, mu: Real, mu_r: Real) -> (Real, Real, Real) {
         Integrator::VelocityVerlet,
         0.001,
     );
-    for _ in 0..4000 {
-        w.step();
-    }
-    let (s0, v0, t0) = (
-        w.particles.pos[0].dot(&down),
-        w.particles.vel[0].dot(&down),
-        w.time,
-    );
-    for _ in 0..40000 {
-        w.step();
-    }
-    let t = w.time - t0;
-    let s1 = w.particles.pos[0].dot(&down);
-    let acc = 2.0 * (s1 - s0 - v0 * t) / (t * t);
-    let p = &w.particles;
-    let slip = (p.vel[0] + p.omega[0].cross(&(-nrm * r))).norm() / p.vel[0].norm();
+    let (ds, acc, slip) = slope3d::roll(&mut w, theta, r);
     eprintln!(
-        "mesh incline {:.2} deg, mu {mu}, mu_r {mu_r}: moved {:.3e} m ({:.1} triangle lengths), a = {acc:.5} m/s^2",
+        "mesh incline {:.2} deg, mu {mu}, mu_r {mu_r}: moved {ds:.3e} m ({:.1} triangle lengths), a = {acc:.5} m/s^2",
         theta.to_degrees(),
-        s1 - s0,
-        (s1 - s0) / a
+        ds / a
     );
-    (s1 - s0, acc, slip)
+    (ds, acc, slip)
 }
 
 #[test]
 fn a_sphere_rolls_down_a_mesh_at_five_sevenths_g_sin_theta_and_slides_above_the_slip_angle() {
     // Below tan(theta) = 7/2 mu it rolls without slipping, across the triangles' edges, as on a
     // plane: 5/7 g sin(theta); above, it slides at g (sin(theta) - mu cos(theta)).
-    let (mu, theta) = (0.33, 20f64.to_radians());
-    let (_, acc, slip) = mesh_incline(theta, mu, 0.0);
-    let expect = 5.0 / 7.0 * G * theta.sin();
-    assert!(
-        (acc - expect).abs() / expect < 0.01,
-        "a = {acc}, expected {expect}"
-    );
-    assert!(slip < 0.01, "slip ratio {slip}");
-    let (mu, theta) = (0.1, 30f64.to_radians());
-    let (_, acc, slip) = mesh_incline(theta, mu, 0.0);
-    let expect = G * (theta.sin() - mu * theta.cos());
-    assert!(
-        (acc - expect).abs() / expect < 0.01,
-        "a = {acc}, expected {expect}"
-    );
-    assert!(slip > 0.1, "it should slip, slip ratio {slip}");
+    for (mu, theta) in [(0.33, 20f64.to_radians()), (0.1, 30f64.to_radians())] {
+        let (_, acc, slip) = mesh_incline(theta, mu, 0.0);
+        slope3d::assert_rolls_or_slides(theta, mu, acc, slip);
+    }
 }
 
 #[test]

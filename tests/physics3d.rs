@@ -13,6 +13,8 @@ use siloflow::integrate::Integrator;
 use siloflow::math::{Real, Vector, DIM, PI};
 use siloflow::walls::{Wall, Walls};
 
+mod slope3d;
+
 const G: Real = 9.81;
 const RHO: Real = 1033.0;
 
@@ -201,26 +203,9 @@ fn incline(theta: Real, mu: Real) -> (Real, Real) {
         Vector::new(0.0, 0.0, -G),
         5e-6,
     );
-    for _ in 0..4000 {
-        w.step();
-    }
-    let s0 = w.particles.pos[0].dot(&down);
-    let v0 = w.particles.vel[0].dot(&down);
-    let t0 = w.time;
-    for _ in 0..40000 {
-        w.step();
-    }
-    let t = w.time - t0;
-    let s1 = w.particles.pos[0].dot(&down);
-    let acc = 2.0 * (s1 - s0 - v0 * t) / (t * t);
-    let p = &w.particles;
-    // The contact point's velocity: v + w x (-r n).
-    let slip = (p.vel[0] + p.omega[0].cross(&(-nrm * r))).norm() / p.vel[0].norm();
-    assert!(
-        p.pos[0].y.abs() < 1e-9,
-        "it left its plane: y = {}",
-        p.pos[0].y
-    );
+    let (_, acc, slip) = slope3d::roll(&mut w, theta, r);
+    let y = w.particles.pos[0].y;
+    assert!(y.abs() < 1e-9, "it left its plane: y = {y}");
     (acc, slip)
 }
 
@@ -229,12 +214,7 @@ fn sphere_rolls_at_five_sevenths_g_sin_theta_below_the_slip_angle() {
     let (mu, theta) = (0.33, 20f64.to_radians());
     assert!(theta.tan() < 3.5 * mu);
     let (acc, slip) = incline(theta, mu);
-    let expect = 5.0 / 7.0 * G * theta.sin();
-    assert!(
-        (acc - expect).abs() / expect < 0.01,
-        "a = {acc}, expected {expect}"
-    );
-    assert!(slip < 0.01, "slip ratio {slip}");
+    slope3d::assert_rolls_or_slides(theta, mu, acc, slip);
 }
 
 #[test]
@@ -242,12 +222,7 @@ fn sphere_slides_above_the_slip_angle() {
     let (mu, theta) = (0.1, 30f64.to_radians());
     assert!(theta.tan() > 3.5 * mu);
     let (acc, slip) = incline(theta, mu);
-    let expect = G * (theta.sin() - mu * theta.cos());
-    assert!(
-        (acc - expect).abs() / expect < 0.01,
-        "a = {acc}, expected {expect}"
-    );
-    assert!(slip > 0.1, "it should slip, slip ratio {slip}");
+    slope3d::assert_rolls_or_slides(theta, mu, acc, slip);
 }
 
 #[test]
