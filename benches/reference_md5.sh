@@ -9,7 +9,10 @@ cd "$(dirname "$0")/.."
 bin=${1:-target/release/siloflow}
 out=$(mktemp -d)
 "$bin" run scenarios/bench_reference.toml --duration 0 --out "$out/settle.rrd" >/dev/null 2>&1
-for cfg in "1" "2" "3" "2 off"; do
+cfgs=("1" "2" "3" "2 off")
+# The eight-lane path where the CPU has AVX-512 (elsewhere it would run the four-lane one).
+grep -q avx512dq /proc/cpuinfo 2>/dev/null && cfgs+=("2 avx512")
+for cfg in "${cfgs[@]}"; do
   set -- $cfg
   t=$1
   simd=${2:-}

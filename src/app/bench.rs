@@ -1,6 +1,6 @@
 //! `siloflow bench`: the standard scenes of the work-precision benchmark
 //! ([`crate::app::work_precision`]) and of the validation runs (a head-on collision, a bean on
-//! an incline, a small silo's discharge), the kernel timings and the host probe.
+//! an incline, a small silo's discharge) and the host probe.
 
 use crate::config::Scenario;
 use crate::contact::damping::contact_time;
@@ -240,96 +240,6 @@ pub fn discharge(integ: Integrator, dt: Real, seed: u64) -> Option<(Real, Real)>
         sc.log.discharged as Real,
         hop.iter().sum::<Real>() / hop.len() as Real,
     ))
-}
-
-/// One kernel's timing.
-#[derive(Clone, Debug)]
-pub struct KernelTiming {
-    /// Kernel name.
-    pub name: &'static str,
-    /// Elements it processes per call (particles or pairs).
-    pub elements: usize,
-    /// What an element is.
-    pub unit: &'static str,
-    /// Time per call (s): the mean over the fastest of ten batches of calls (the machine's
-    /// other load only ever adds time).
-    pub seconds: Real,
-}
-
-/// Times the step's kernels on a settled scene with `threads` threads: the neighbour rebuild
-/// (binning + pair list), the pair contact loop (with the wall contacts, which it makes), the
-/// particle loop (adding up the pair sums and wall contacts, without the velocity update), the
-/// wall contacts alone and the Verlet kick-drift, each in ten batches of `reps / 10` calls.
-pub fn kernels(scn: &Scenario, threads: usize, reps: usize) -> Vec<KernelTiming> {
-    let mut sc = scene::settled(scn, Some(std::path::Path::new("recordings/cache")));
-    sc.world.set_threads(threads);
-    {
-        let w = &mut sc.world;
-        // The production contact laws, which the settling process restores at t = 0: the
-        // settled state still carries the settling damping (the wall contacts' coefficient
-        // then took a logarithm and a square root per contact).
-        (w.pp, w.pw) = (scn.pp, scn.pw);
-        w.rebuild();
-        let n = w.particles.len();
-        let mut out = Vec::new();
-        let mut time = |name, elements, unit, f: &mut dyn FnMut()| {
-            f();
-            let batch = reps.div_ceil(10).max(1);
-            let mut best = Real::INFINITY;
-            for _ in 0..10 {
-                let t = Instant::now();
-                for _ in 0..batch {
-                    f();
-                }
-                best = best.min(t.elapsed().as_secs_f64() / batch as Real);
-            }
-            out.push(KernelTiming {
-                name,
-                elements,
-                unit,
-                seconds: best,
-            });
-        };
-        let pairs = w.nl.len();
-        time("neighbour rebuild", n, "particles", &mut || {
-            w.rebuild();
-        });
-        time("pair + wall contacts", pairs, "pairs", &mut || {
-            w.pair_forces()
-        });
-        time(
-            "particle loop (adding up the forces)",
-            n,
-            "particles",
-            &mut || w.particle_loop(false),
-        );
-        let candidates = w.wall_candidates().len();
-        time(
-            "wall contacts",
-            candidates,
-            "particles near walls",
-            &mut || w.wall_contact_pass(),
-        );
-        w.particle_loop(false);
-        time(
-            "guard scan (overlap + elastic energy)",
-            pairs,
-            "pairs",
-            &mut || {
-                std::hint::black_box(w.overlap_and_elastic_energy());
-            },
-        );
-        let saved = w.particles.clone();
-        time("Verlet kick-drift", n, "particles", &mut || w.kick_drift());
-        w.particles = saved;
-        let mut s2 = scene::settled(scn, Some(std::path::Path::new("recordings/cache")));
-        s2.world.set_threads(threads);
-        // As the run loop steps between the steps it records: the last pass left to the next.
-        time("whole step (scene)", n, "particles", &mut || {
-            s2.step_deferring_kick()
-        });
-        out
-    }
 }
 
 /// What `siloflow bench host` measures of the machine, to read the speed figures by: a shared

@@ -289,11 +289,44 @@ fn write_mesh(_scn: &Scenario, _facets: usize, _out: &Path) -> i32 {
     2
 }
 
-/// The benchmarks and studies are the 2-D engine's (the reference scene, the paper's silo).
+/// The benchmarks and studies are the 2-D engine's (the reference scene, the paper's silo),
+/// except the kernel timings, which time a 3-D scene's kernels too.
 #[cfg(dim3)]
-fn bench(_what: BenchCommand) -> i32 {
-    eprintln!("error: the benchmarks and studies run on the 2-D engine: give `bench kernels` a 2-D scenario");
-    2
+fn bench(what: BenchCommand) -> i32 {
+    match what {
+        BenchCommand::Kernels {
+            scenario,
+            reps,
+            threads,
+        } => bench_kernels(&scenario, reps, &threads),
+        _ => {
+            eprintln!("error: the benchmarks and studies other than `bench kernels` run on the 2-D engine");
+            2
+        }
+    }
+}
+
+/// `siloflow bench kernels`: a table of the step's kernels on the scenario's settled scene,
+/// per thread count.
+fn bench_kernels(scenario: &Path, reps: usize, threads: &[usize]) -> i32 {
+    let scn = match Scenario::from_path(scenario) {
+        Ok(s) => s,
+        Err(e) => return fail_scenario(e),
+    };
+    println!("| kernel | threads | elements | time per call (us) | elements per s |\n|---|---|---|---|---|");
+    for &threads in threads {
+        for k in crate::app::kernels::kernels(&scn, threads, reps) {
+            println!(
+                "| {} | {threads} | {} {} | {:.1} | {:.3e} |",
+                k.name,
+                k.elements,
+                k.unit,
+                k.seconds * 1e6,
+                k.elements as f64 / k.seconds
+            );
+        }
+    }
+    0
 }
 
 #[cfg(not(dim3))]
@@ -378,26 +411,7 @@ fn bench(what: BenchCommand) -> i32 {
             scenario,
             reps,
             threads,
-        } => {
-            let scn = match Scenario::from_path(&scenario) {
-                Ok(s) => s,
-                Err(e) => return fail_scenario(e),
-            };
-            println!("| kernel | threads | elements | time per call (us) | elements per s |\n|---|---|---|---|---|");
-            for threads in threads {
-                for k in crate::app::bench::kernels(&scn, threads, reps) {
-                    println!(
-                        "| {} | {threads} | {} {} | {:.1} | {:.3e} |",
-                        k.name,
-                        k.elements,
-                        k.unit,
-                        k.seconds * 1e6,
-                        k.elements as f64 / k.seconds
-                    );
-                }
-            }
-            0
-        }
+        } => bench_kernels(&scenario, reps, &threads),
         BenchCommand::Host => {
             let h = crate::app::bench::host_probe();
             println!(

@@ -4,7 +4,7 @@
 //! ([`figure`]). Nothing below depends on it.
 //!
 //! The benchmarks, studies, sweeps and figures are the 2-D crate's only (the poured Janssen
-//! column builds in both): a sweep runs its points as child processes of the `siloflow`
+//! column and the kernel timings, [`kernels`], build in both): a sweep runs its points as child processes of the `siloflow`
 //! binary, which picks each point's engine itself.
 
 #[cfg(not(dim3))]
@@ -13,6 +13,7 @@ pub mod cli;
 #[cfg(not(dim3))]
 pub mod figure;
 pub mod janssen;
+pub mod kernels;
 #[cfg(not(dim3))]
 pub mod sweep;
 #[cfg(not(dim3))]

@@ -117,6 +117,10 @@ pub struct World {
     /// Keep each pair's force in [`NeighbourList::force`] (for the force network view); off, the
     /// step skips those stores and the list's forces are stale.
     pub record_pair_forces: bool,
+    /// The pair kernel's SIMD path by name (`crate::pairs::kernel::named`: "off", "avx2",
+    /// "avx512"), or `None` for the one `SILOFLOW_SIMD` or the CPU gives; every path gives the
+    /// same values (`bench kernels` times each).
+    pub simd: Option<&'static str>,
     /// Per particle slot, the wall forces of the last step (when recorded).
     pub wall_forces: Vec<[WallForce; MAX_WALL_CONTACTS]>,
     /// Per thread, its wall forces of each step of the last job of several steps
@@ -231,6 +235,7 @@ impl World {
             parallel_min_particles: 2000,
             record_wall_forces: false,
             record_pair_forces: false,
+            simd: None,
             wall_forces: Vec::new(),
             wall_logs: Vec::new(),
             needs_rebuild: true,

@@ -333,7 +333,10 @@ impl World {
     pub(crate) fn pair_view(&mut self) -> PairView {
         let p = &mut self.particles;
         PairView {
-            kernel: kernel::for_this_cpu(self.pp.has_rolling()),
+            kernel: match self.simd {
+                Some(name) => kernel::named(name, self.pp.has_rolling()),
+                None => kernel::for_this_cpu(self.pp.has_rolling()),
+            },
             law: self.pp,
             dt: self.dt,
             pos: SharedMut::new(&mut p.pos),

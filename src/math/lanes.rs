@@ -194,3 +194,16 @@ impl Lane for Real {
         }
     }
 }
+
+/// Asks the CPU to bring the cache line at `p` into its nearest cache ahead of a read or write
+/// (a hint: no effect on any value; nothing where the target has no such instruction).
+#[inline(always)]
+pub fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing and cannot fault, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}

@@ -7,13 +7,15 @@
 //! in 2-D, a unit quaternion in 3-D, turned by [`rotate_by`]). [`UP`] is the up axis,
 //! [`project`] gives a point in 3-D coordinates for the snapshots. The `L`-prefixed types and `l_` functions are the same
 //! quantities over [`lanes::Lane`]s, several contacts at once, which the contact law is written
-//! in once for the scalar and every SIMD path ([`avx2`]).
+//! in once for the scalar and every SIMD path ([`avx2`], [`avx512`]).
 
 /// Floating-point type of the engine. Everything physical is stored in SI units in this type.
 pub type Real = f64;
 
 #[cfg(target_arch = "x86_64")]
 pub mod avx2;
+#[cfg(target_arch = "x86_64")]
+pub mod avx512;
 #[cfg(not(dim3))]
 mod dim2;
 #[cfg(dim3)]

@@ -20,6 +20,8 @@ use super::block::{self, Ctx, Pending};
 use crate::contact::{ContactLaw, Kinematics};
 #[cfg(target_arch = "x86_64")]
 use crate::math::avx2::F64x4;
+#[cfg(target_arch = "x86_64")]
+use crate::math::avx512::F64x8;
 use crate::math::lanes::Lane;
 use crate::math::{
     ang_zero, l_ang_keep, l_ang_of_scalar, l_ang_scalar, l_ang_zero, l_gather_ang,
@@ -59,7 +61,8 @@ pub(crate) fn reach2(ri: Real, rj: Real) -> Real {
 /// One particle's sums of pair forces and torques, in one record: in 2-D (f_x, f_y, t, 0),
 /// one 32-byte vector, so the lane kernel adds a pair to a sum with one vector addition.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
+#[cfg_attr(not(dim3), repr(C, align(32)))]
+#[cfg_attr(dim3, repr(C, align(64)))]
 pub struct PairSum {
     /// Force (N).
     pub f: Vector,
@@ -234,6 +237,11 @@ unsafe fn lanes<L: Lane, const ROLL: bool>(
             }
             *shapes.get_unchecked_mut(got) = block::shape(&c, (&i, &j), &g);
             *starts.get_unchecked_mut(got) = b;
+            // The second particles' sums, which lie up to a layer of cells above the first's,
+            // are added a run of blocks later: fetched now, they are in cache by then.
+            for l in 0..w {
+                crate::math::lanes::prefetch(acc.add(j[l] - s0));
+            }
             got += 1;
         }
         for (g, &b) in shapes[..got].iter().zip(&starts[..got]) {
@@ -400,6 +408,33 @@ unsafe fn avx2_rolling(
     lanes::<F64x4, true>(inp, a, b, e, out, far)
 }
 
+/// The kernel on eight AVX-512 lanes, for a law without rolling resistance.
+///
+/// # Safety
+/// See [`PairKernel`]; the CPU must have AVX-512F and AVX-512DQ.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq")]
+unsafe fn avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput, far: usize) {
+    lanes::<F64x8, false>(inp, a, b, e, out, far)
+}
+
+/// [`avx512`] with rolling resistance.
+///
+/// # Safety
+/// See [`PairKernel`]; the CPU must have AVX-512F and AVX-512DQ.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq")]
+unsafe fn avx512_rolling(
+    inp: &PairInput,
+    a: &[u32],
+    b: &[u32],
+    e: &[Real],
+    out: PairOutput,
+    far: usize,
+) {
+    lanes::<F64x8, true>(inp, a, b, e, out, far)
+}
+
 /// The kernel this CPU runs best (detected once), or the one `SILOFLOW_SIMD` names, for a law
 /// with rolling resistance (`rolling`: `ContactLaw::has_rolling`) or without. The choice is
 /// made here, once per pair loop, rather than in the kernel: the kernel without rolling
@@ -417,10 +452,18 @@ pub(crate) fn for_this_cpu(rolling: bool) -> PairKernel {
     }
 }
 
-/// A kernel by name: "off" (one lane, the scalar path), "avx2" (four lanes), or anything else
-/// for the best this CPU has (AVX2, else one lane), with rolling resistance or without. A name
-/// the CPU cannot run falls back to "off".
+/// A kernel by name: "off" (one lane, the scalar path), "avx2" (four lanes), "avx512" (eight
+/// lanes), or anything else for the best this CPU has (AVX2, else one lane), with rolling
+/// resistance or without. A name the CPU cannot run falls back to the next narrower path it
+/// can. The eight lanes are not the default: on the Zen 5 CPU measured they ran the pair loop
+/// 15-20 % slower than four (`siloflow bench kernels`, docs/performance.md), the loads and the
+/// sums, not the arithmetic, bounding it.
 pub(crate) fn named(name: &str, rolling: bool) -> PairKernel {
+    #[cfg(target_arch = "x86_64")]
+    if name == "avx512" && crate::math::avx512::available() {
+        // SAFETY (when called): the CPU has AVX-512F and AVX-512DQ.
+        return if rolling { avx512_rolling } else { avx512 };
+    }
     #[cfg(target_arch = "x86_64")]
     if name != "off" && crate::math::avx2::available() {
         // SAFETY (when called): the CPU has AVX2.
@@ -717,7 +760,7 @@ pub(crate) mod tests {
             // Where the far pairs begin is a hint for the lane kernel: every pair collected
             // (0), a third, none (the whole list, or more).
             let fars: [fn(usize) -> usize; 4] = [|_| 0, |len| len / 3, |len| len, |_| usize::MAX];
-            for name in ["avx2", "best"] {
+            for name in ["avx2", "avx512", "best"] {
                 for (f, far) in fars.iter().enumerate() {
                     assert!(
                         run(named(name, mu_r > 0.0), (p, nl), law, *far, true) == plain,
