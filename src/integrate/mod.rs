@@ -25,7 +25,9 @@
 //! The per-particle update functions here are called from the particle loop of
 //! [`crate::engine::World::step`].
 
-use crate::math::{orientation_turned, AngVector, Orientation, Real, Vector, UP};
+use crate::math::{
+    orientation_turned, orientations_turned, AngVector, Orientation, Real, Vector, UP,
+};
 
 /// Largest share of a contact's relative normal velocity that the implicit dashpot removes in
 /// one step (-). A bean pressed by Z neighbours at once loses up to about Z times the share
@@ -327,9 +329,7 @@ fn kick_drift_body(
             verlet_kick(&mut v[k], &mut om[k], acc, alpha, dt);
             x[k] += v[k] * dt;
         }
-        for k in 0..x.len() {
-            rot[k] = orientation_turned(rot[k], om[k], dt);
-        }
+        orientations_turned(rot, om, dt);
     }
     let (state, forces) = ((&mut *x, &mut *v, &mut *rot, &mut *om), (f, t, im, ii));
     match before {

@@ -42,6 +42,14 @@ pub fn orientation_turned(q: Orientation, w: AngVector, dt: Real) -> Orientation
     q + w * dt
 }
 
+/// [`orientation_turned`] for every particle of a run, `rot[k]` by `omega[k]` over `dt`.
+#[inline(always)]
+pub fn orientations_turned(rot: &mut [Orientation], omega: &[AngVector], dt: Real) {
+    for (r, w) in rot.iter_mut().zip(omega) {
+        *r = orientation_turned(*r, *w, dt);
+    }
+}
+
 /// `w x r` for an angular velocity `w` (about z) and a vector `r` in the plane.
 #[inline(always)]
 pub fn ang_cross(w: AngVector, r: &Vector) -> Vector {

@@ -23,15 +23,31 @@ pub type Rotation = nalgebra::UnitQuaternion<Real>;
 pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
     let v = w * dt;
     let t2 = v.norm_squared();
-    let (c, s) = if t2 < 1e-4 {
-        let h = 0.25 * t2;
-        (
-            1.0 - h * (0.5 - h * (1.0 / 24.0 - h / 720.0)),
-            0.5 * (1.0 - h * (1.0 / 6.0 - h * (1.0 / 120.0 - h / 5040.0))),
-        )
+    let (c, s) = if t2 < SERIES_T2 {
+        half_turn_series(t2)
     } else {
         exact_half_turn(t2)
     };
+    turned_by(q, &v, c, s)
+}
+
+/// Below this theta^2 (rad^2) [`rotate_by`] takes its series.
+const SERIES_T2: Real = 1e-4;
+
+/// cos(theta/2) and sin(theta/2)/theta for theta^2 = `t2` below [`SERIES_T2`]: their Taylor
+/// series in h = theta^2 / 4 (see [`rotate_by`]).
+#[inline(always)]
+fn half_turn_series(t2: Real) -> (Real, Real) {
+    let h = 0.25 * t2;
+    (
+        1.0 - h * (0.5 - h * (1.0 / 24.0 - h / 720.0)),
+        0.5 * (1.0 - h * (1.0 / 6.0 - h * (1.0 / 120.0 - h / 5040.0))),
+    )
+}
+
+/// `q` turned by the quaternion (c, s v): the Hamilton product (c, s v) q, renormalised.
+#[inline(always)]
+fn turned_by(q: &Rotation, v: &AngVector, c: Real, s: Real) -> Rotation {
     // The Hamilton product (c, s v) q, written out.
     let (a, b) = (
         q.quaternion(),
@@ -45,6 +61,35 @@ pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
     let n2 = w * w + u.norm_squared();
     let k = 0.5 * (3.0 - n2);
     Rotation::new_unchecked(nalgebra::Quaternion::new(w * k, u.x * k, u.y * k, u.z * k))
+}
+
+/// [`orientation_turned`] for every particle of a run, `rot[k]` by `omega[k]` over `dt`: the
+/// same operations on each, in chunks whose series, products and renormalisations are written
+/// over the chunk's lanes (which vectorise), the rare exact turn taken lane by lane.
+#[inline(always)]
+pub fn orientations_turned(rot: &mut [Orientation], omega: &[AngVector], dt: Real) {
+    const W: usize = 8;
+    let omega = &omega[..rot.len()];
+    let mut rc = rot.chunks_exact_mut(W);
+    let mut wc = omega.chunks_exact(W);
+    for (r, w) in (&mut rc).zip(&mut wc) {
+        let v: [AngVector; W] = std::array::from_fn(|l| w[l] * dt);
+        let t2: [Real; W] = std::array::from_fn(|l| v[l].norm_squared());
+        let mut cs: [(Real, Real); W] = std::array::from_fn(|l| half_turn_series(t2[l]));
+        if t2.iter().any(|&t| t >= SERIES_T2) {
+            for l in 0..W {
+                if t2[l] >= SERIES_T2 {
+                    cs[l] = exact_half_turn(t2[l]);
+                }
+            }
+        }
+        for l in 0..W {
+            r[l] = turned_by(&r[l], &v[l], cs[l].0, cs[l].1);
+        }
+    }
+    for (r, w) in rc.into_remainder().iter_mut().zip(wc.remainder()) {
+        *r = rotate_by(r, *w, dt);
+    }
 }
 
 /// cos(theta/2) and sin(theta/2)/theta for theta^2 = `t2`: the turn of [`rotate_by`] above the
