@@ -73,9 +73,14 @@ pub fn orientations_turned(rot: &mut [Orientation], omega: &[AngVector], dt: Rea
     let mut rc = rot.chunks_exact_mut(W);
     let mut wc = omega.chunks_exact(W);
     for (r, w) in (&mut rc).zip(&mut wc) {
-        let v: [AngVector; W] = std::array::from_fn(|l| w[l] * dt);
-        let t2: [Real; W] = std::array::from_fn(|l| v[l].norm_squared());
-        let mut cs: [(Real, Real); W] = std::array::from_fn(|l| half_turn_series(t2[l]));
+        // (Plain loops: `array::from_fn` is not inlined into a caller compiled for other CPU
+        // features.)
+        let (mut v, mut t2, mut cs) = ([AngVector::zeros(); W], [0.0; W], [(0.0, 0.0); W]);
+        for l in 0..W {
+            v[l] = w[l] * dt;
+            t2[l] = v[l].norm_squared();
+            cs[l] = half_turn_series(t2[l]);
+        }
         if t2.iter().any(|&t| t >= SERIES_T2) {
             for l in 0..W {
                 if t2[l] >= SERIES_T2 {

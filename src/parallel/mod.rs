@@ -373,6 +373,16 @@ impl<T> SharedMut<T> {
         std::slice::from_raw_parts(self.ptr, self.len)
     }
 
+    /// The address of element `k`, or null past the end: for a prefetch, which reads nothing.
+    #[inline(always)]
+    pub fn addr(&self, k: usize) -> *const T {
+        if k < self.len {
+            self.ptr.wrapping_add(k)
+        } else {
+            std::ptr::null()
+        }
+    }
+
     /// Its length.
     pub fn len(&self) -> usize {
         self.len

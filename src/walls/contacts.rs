@@ -5,6 +5,7 @@ use crate::contact::{force, ContactForce, ContactLaw, Kinematics, LawLanes, Roll
 use crate::engine::particles::{WallSpring, MAX_WALL_CONTACTS};
 use crate::engine::slots_in;
 use crate::integrate::Integrator;
+use crate::math::lanes::prefetch;
 use crate::math::{
     ang_cross, ang_zero, l_ang_of_scalar, l_ang_scalar, l_tangent_of_scalar, l_tangent_scalar,
     tangent_torque, tangent_zero, AngVector, LVector, Real, Vector,
@@ -109,7 +110,21 @@ impl WallView {
             self.wall_mask.all(),
         );
         let lanes = LawLanes::new(&self.law, self.dt);
-        for &i in cand {
+        for (c, &i) in cand.iter().enumerate() {
+            // The candidates are a few scattered slots: each reads and writes a line of eight
+            // particle arrays, fetched a few candidates ahead so that their misses overlap.
+            if let Some(&a) = cand.get(c + PREFETCH_AHEAD) {
+                let a = a as usize;
+                prefetch(&x[a]);
+                prefetch(&v[a]);
+                prefetch(&om[a]);
+                prefetch(&radius[a]);
+                prefetch(&mass[a]);
+                prefetch(&mask[a]);
+                prefetch(self.ws.addr(a));
+                prefetch(self.wall_f.addr(a));
+                prefetch(self.wall_t.addr(a));
+            }
             let i = i as usize;
             if mask[i] == 0 {
                 // (Its wall springs and forces were cleared when the mask was made.)
@@ -148,6 +163,9 @@ impl WallView {
         }
     }
 }
+
+/// How many wall candidates ahead [`WallView::run`] fetches a candidate's particle data.
+const PREFETCH_AHEAD: usize = 4;
 
 /// Wall contacts of one particle (paper eq. 11-17) with the walls of `mask`. Returns the
 /// force on the particle and the torque, updates the particle's wall springs (and, given them,
