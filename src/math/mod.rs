@@ -75,4 +75,49 @@ mod tests {
         #[cfg(dim3)]
         assert!((q.norm() - 1.0).abs() < 1e-14);
     }
+
+    /// The run's orientation update, in chunks, gives each bean the single-bean turn bit for
+    /// bit: spins of a step's turn (series), a few fast enough for the exact turn, at every
+    /// place in a chunk and in the remainder after the last chunk.
+    #[test]
+    fn orientations_of_a_run_are_the_single_turns() {
+        let mut rng = rng::Rng::new(11);
+        let dt = 5e-6;
+        for n in [0, 1, 7, 8, 9, 16, 37] {
+            let mut u = || 2.0 * rng.uniform() - 1.0;
+            let omega: Vec<AngVector> = (0..n)
+                .map(|k| {
+                    // Every fifth bean spins at 2e4 rad/s: theta^2 = 1e-2, far above the series' 1e-4.
+                    #[cfg(not(dim3))]
+                    let w: AngVector = u();
+                    #[cfg(dim3)]
+                    let w = AngVector::new(u(), u(), u());
+                    if k % 5 == 2 {
+                        w * (2e4 / ang_norm_squared(w).sqrt())
+                    } else {
+                        w * 300.0
+                    }
+                })
+                .collect();
+            let start: Vec<Orientation> = (0..n)
+                .map(|k| orientation_turned(orientation_identity(), omega[(k + 1) % n], 0.37))
+                .collect();
+            let exact = omega
+                .iter()
+                .filter(|w| ang_norm_squared(**w) * dt * dt >= 1e-4)
+                .count();
+            assert!(n < 8 || exact > 0, "no bean of {n} takes the exact turn");
+            let mut run = start.clone();
+            orientations_turned(&mut run, &omega, dt);
+            for k in 0..n {
+                let one = orientation_turned(start[k], omega[k], dt);
+                assert!(
+                    run[k] == one,
+                    "bean {k} of {n}: {:?} against {:?}",
+                    run[k],
+                    one
+                );
+            }
+        }
+    }
 }
