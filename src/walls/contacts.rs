@@ -121,7 +121,12 @@ impl WallView {
                 prefetch(&radius[a]);
                 prefetch(&mass[a]);
                 prefetch(&mask[a]);
-                prefetch(self.ws.addr(a));
+                // (A particle's wall springs span two or three lines.)
+                let springs = self.ws.addr(a) as *const u8;
+                let size = std::mem::size_of::<[WallSpring; MAX_WALL_CONTACTS]>();
+                for off in [0, size / 2, size - 1] {
+                    prefetch(springs.wrapping_add(off));
+                }
                 prefetch(self.wall_f.addr(a));
                 prefetch(self.wall_t.addr(a));
             }
