@@ -381,59 +381,48 @@ unsafe fn scalar_rolling(
     lanes::<Real, true>(inp, a, b, e, out, far_from)
 }
 
-/// The kernel on four AVX2 lanes, for a law without rolling resistance.
-///
-/// # Safety
-/// See [`PairKernel`]; the CPU must have AVX2.
+/// A SIMD path's two entry points, without and with rolling resistance, compiled with the CPU
+/// features `$feat` (which the CPU must have: each is a [`PairKernel`] whose safety contract
+/// adds that).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn avx2(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput, far: usize) {
-    lanes::<F64x4, false>(inp, a, b, e, out, far)
-}
+macro_rules! simd_kernels {
+    ($lane:ty, $feat:literal, $plain:ident, $rolling:ident, $what:literal) => {
+        #[doc = concat!("The kernel on ", $what, ", for a law without rolling resistance.")]
+        ///
+        /// # Safety
+        #[doc = concat!("See [`PairKernel`]; the CPU must have ", $feat, ".")]
+        #[target_feature(enable = $feat)]
+        unsafe fn $plain(i: &PairInput, a: &[u32], b: &[u32], e: &[Real], o: PairOutput, f: usize) {
+            lanes::<$lane, false>(i, a, b, e, o, f)
+        }
 
-/// [`avx2`] with rolling resistance.
-///
-/// # Safety
-/// See [`PairKernel`]; the CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn avx2_rolling(
-    inp: &PairInput,
-    a: &[u32],
-    b: &[u32],
-    e: &[Real],
-    out: PairOutput,
-    far: usize,
-) {
-    lanes::<F64x4, true>(inp, a, b, e, out, far)
+        #[doc = concat!("[`", stringify!($plain), "`] with rolling resistance.")]
+        ///
+        /// # Safety
+        #[doc = concat!("See [`PairKernel`]; the CPU must have ", $feat, ".")]
+        #[target_feature(enable = $feat)]
+        unsafe fn $rolling(
+            i: &PairInput,
+            a: &[u32],
+            b: &[u32],
+            e: &[Real],
+            o: PairOutput,
+            f: usize,
+        ) {
+            lanes::<$lane, true>(i, a, b, e, o, f)
+        }
+    };
 }
-
-/// The kernel on eight AVX-512 lanes, for a law without rolling resistance.
-///
-/// # Safety
-/// See [`PairKernel`]; the CPU must have AVX-512F and AVX-512DQ.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn avx512(inp: &PairInput, a: &[u32], b: &[u32], e: &[Real], out: PairOutput, far: usize) {
-    lanes::<F64x8, false>(inp, a, b, e, out, far)
-}
-
-/// [`avx512`] with rolling resistance.
-///
-/// # Safety
-/// See [`PairKernel`]; the CPU must have AVX-512F and AVX-512DQ.
+simd_kernels!(F64x4, "avx2", avx2, avx2_rolling, "four AVX2 lanes");
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn avx512_rolling(
-    inp: &PairInput,
-    a: &[u32],
-    b: &[u32],
-    e: &[Real],
-    out: PairOutput,
-    far: usize,
-) {
-    lanes::<F64x8, true>(inp, a, b, e, out, far)
-}
+simd_kernels!(
+    F64x8,
+    "avx512f,avx512dq",
+    avx512,
+    avx512_rolling,
+    "eight AVX-512 lanes"
+);
 
 /// The kernel this CPU runs best (detected once), or the one `SILOFLOW_SIMD` names, for a law
 /// with rolling resistance (`rolling`: `ContactLaw::has_rolling`) or without. The choice is
