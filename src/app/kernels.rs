@@ -23,15 +23,21 @@ pub struct KernelTiming {
 /// The pair kernel's SIMD paths this CPU can run: a row name and the path's name
 /// (`World::simd`).
 fn simd_paths() -> Vec<(&'static str, &'static str)> {
-    let mut paths = vec![("pair + wall contacts, one lane (SILOFLOW_SIMD=off)", "off")];
+    let mut paths = vec![(
+        "pair + wall contacts, pairs on one lane (SILOFLOW_SIMD=off)",
+        "off",
+    )];
     #[cfg(target_arch = "x86_64")]
     {
         if crate::math::avx2::available() {
-            paths.push(("pair + wall contacts, four AVX2 lanes (avx2)", "avx2"));
+            paths.push((
+                "pair + wall contacts, pairs on four AVX2 lanes (avx2)",
+                "avx2",
+            ));
         }
         if crate::math::avx512::available() {
             paths.push((
-                "pair + wall contacts, eight AVX-512 lanes (avx512)",
+                "pair + wall contacts, pairs on eight AVX-512 lanes (avx512)",
                 "avx512",
             ));
         }

@@ -1,11 +1,11 @@
-//! Four lanes of reals in an AVX2 register: the one file with the CPU's intrinsics for the
-//! contact law (see [`super::lanes`]). Loads are plain ones, lane by lane: a hardware gather of
+//! Four lanes of reals in an AVX2 register: the contact law's lane type for CPUs with AVX2 (see
+//! [`super::lanes`]; [`super::avx512`] has eight). Loads are plain ones, lane by lane: a hardware gather of
 //! four doubles costs more than four loads and a shuffle on the CPUs measured (see
 //! docs/performance.md).
 //!
 //! An `F64x4` is made only inside code compiled with AVX2 enabled (the pair kernel's AVX2
 //! entry point, chosen at run time where the CPU has it), which is what makes its safe
-//! operators sound: its constructors are `unsafe` and require the CPU to have AVX2.
+//! operators sound; the module is the crate's own, so no code outside it can make one.
 
 use super::lanes::Lane;
 use super::Real;

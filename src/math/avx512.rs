@@ -5,7 +5,7 @@
 //!
 //! An `F64x8` is made only inside code compiled with AVX-512 enabled (the pair kernel's AVX-512
 //! entry point, chosen at run time where the CPU has it), which is what makes its safe
-//! operators sound: its constructors require the CPU to have AVX-512F and AVX-512DQ.
+//! operators sound (as [`super::avx2::F64x4`]'s); it needs AVX-512F and AVX-512DQ.
 
 use super::lanes::Lane;
 use super::Real;
@@ -43,7 +43,7 @@ impl Neg for F64x8 {
     }
 }
 
-/// Two four-lane halves of a `__m256d` pair from the lanes' 128-bit quarters.
+/// Eight lanes from two halves: `lo` in lanes 0-3, `hi` in lanes 4-7.
 #[inline(always)]
 unsafe fn join(lo: __m256d, hi: __m256d) -> __m512d {
     _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(lo), hi)
@@ -56,7 +56,8 @@ impl Lane for F64x8 {
 
     #[inline(always)]
     fn idx(f: impl Fn(usize) -> usize) -> [usize; 8] {
-        std::array::from_fn(f)
+        // (Written out: `array::from_fn` is not inlined into code compiled for AVX-512.)
+        [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)]
     }
     #[inline(always)]
     fn splat(x: Real) -> F64x8 {

@@ -23,7 +23,7 @@ pub type Rotation = nalgebra::UnitQuaternion<Real>;
 pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
     let v = w * dt;
     let t2 = v.norm_squared();
-    let (c, s) = if t2 < SERIES_T2 {
+    let (c, s) = if takes_series(t2) {
         half_turn_series(t2)
     } else {
         exact_half_turn(t2)
@@ -33,6 +33,13 @@ pub fn rotate_by(q: &Rotation, w: AngVector, dt: Real) -> Rotation {
 
 /// Below this theta^2 (rad^2) [`rotate_by`] takes its series.
 const SERIES_T2: Real = 1e-4;
+
+/// Whether the turn of theta^2 = `t2` is taken by its series (false for a NaN, which the
+/// exact turn then carries: every caller asks this one question).
+#[inline(always)]
+fn takes_series(t2: Real) -> bool {
+    t2 < SERIES_T2
+}
 
 /// cos(theta/2) and sin(theta/2)/theta for theta^2 = `t2` below [`SERIES_T2`]: their Taylor
 /// series in h = theta^2 / 4 (see [`rotate_by`]).
@@ -81,9 +88,9 @@ pub fn orientations_turned(rot: &mut [Orientation], omega: &[AngVector], dt: Rea
             t2[l] = v[l].norm_squared();
             cs[l] = half_turn_series(t2[l]);
         }
-        if t2.iter().any(|&t| t >= SERIES_T2) {
+        if !t2.iter().all(|&t| takes_series(t)) {
             for l in 0..W {
-                if t2[l] >= SERIES_T2 {
+                if !takes_series(t2[l]) {
                     cs[l] = exact_half_turn(t2[l]);
                 }
             }

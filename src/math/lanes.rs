@@ -1,6 +1,6 @@
 //! Lanes: the arithmetic the contact law is written in, once for every CPU path (as rapier
 //! writes its solver against `SimdReal`). A [`Lane`] is one [`Real`] (the scalar path, width 1)
-//! or a SIMD vector of them ([`super::avx2::F64x4`]); the pair kernel and the wall contacts
+//! or a SIMD vector of them ([`super::avx2::F64x4`], [`super::avx512::F64x8`]); the pair kernel and the wall contacts
 //! call the same law with the lane type of their path, chosen at run time.
 //!
 //! Every operation is the IEEE one lane by lane, with no fused multiply-add, so every path

@@ -13,9 +13,9 @@
 pub type Real = f64;
 
 #[cfg(target_arch = "x86_64")]
-pub mod avx2;
+pub(crate) mod avx2;
 #[cfg(target_arch = "x86_64")]
-pub mod avx512;
+pub(crate) mod avx512;
 #[cfg(not(dim3))]
 mod dim2;
 #[cfg(dim3)]
@@ -77,22 +77,31 @@ mod tests {
     }
 
     /// The run's orientation update, in chunks, gives each bean the single-bean turn bit for
-    /// bit: spins of a step's turn (series), a few fast enough for the exact turn, at every
-    /// place in a chunk and in the remainder after the last chunk.
+    /// bit: spins of a step's turn (series), a few fast enough for the exact turn at several
+    /// places in a chunk and in the remainder after the last chunk, and runs with none.
     #[test]
     fn orientations_of_a_run_are_the_single_turns() {
         let mut rng = rng::Rng::new(11);
         let dt = 5e-6;
-        for n in [0, 1, 7, 8, 9, 16, 37] {
+        for (n, fast) in [
+            (0, 11),
+            (1, 11),
+            (7, 11),
+            (9, 11),
+            (16, 11),
+            (37, 11),
+            (24, 0),
+        ] {
             let mut u = || 2.0 * rng.uniform() - 1.0;
             let omega: Vec<AngVector> = (0..n)
                 .map(|k| {
-                    // Every fifth bean spins at 2e4 rad/s: theta^2 = 1e-2, far above the series' 1e-4.
+                    // Every eleventh bean (from the fifth; none where `fast` is 0) spins at 2e4
+                    // rad/s: theta^2 = 1e-2, far above the series' 1e-4.
                     #[cfg(not(dim3))]
                     let w: AngVector = u();
                     #[cfg(dim3)]
                     let w = AngVector::new(u(), u(), u());
-                    if k % 5 == 2 {
+                    if fast > 0 && k % fast == 5 {
                         w * (2e4 / ang_norm_squared(w).sqrt())
                     } else {
                         w * 300.0
@@ -106,7 +115,10 @@ mod tests {
                 .iter()
                 .filter(|w| ang_norm_squared(**w) * dt * dt >= 1e-4)
                 .count();
-            assert!(n < 8 || exact > 0, "no bean of {n} takes the exact turn");
+            assert!(
+                n < 8 || (exact > 0) == (fast > 0),
+                "{exact} beans of {n} take the exact turn"
+            );
             let mut run = start.clone();
             orientations_turned(&mut run, &omega, dt);
             for k in 0..n {

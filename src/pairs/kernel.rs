@@ -3,18 +3,18 @@
 //!
 //! One source: the kernel is written once over [`Lane`]s ([`lanes`], with the blocks of
 //! [`super::block`] and the law of [`crate::contact::force`]), and made for each CPU path at
-//! its lane width: one lane (the scalar path) and four AVX2 lanes on x86-64 CPUs that have
-//! them, chosen at run time; `SILOFLOW_SIMD=off` forces the scalar one. The same arithmetic in
+//! its lane width: one lane (the scalar path), four AVX2 lanes and eight AVX-512 lanes on x86-64
+//! CPUs that have them, chosen at run time (eight in 3-D, four in 2-D, see [`named`]);
+//! `SILOFLOW_SIMD=off` forces the scalar one. The same arithmetic in
 //! every lane, operation for operation (no fused multiply-add, the same order), gives the same
-//! values on every path (tested: `lanes_agree_with_the_scalar_kernel`). An AVX-512 CPU runs the
-//! AVX2 path (an eight-lane type would be one more [`Lane`]).
+//! values on every path (tested: `lanes_agree_with_the_scalar_kernel`).
 //!
 //! Sums: each touching pair adds its force and torques to its two particles' sums as it comes,
 //! in list order, on every path, so that they add the same sums in the same order for a list
 //! in any order. Each part of the list (see [`PAIR_PARTS`]) has its own sums, so the result does
 //! not depend on which thread ran which part. A particle's sums are one [`PairSum`] record,
 //! (f_x, f_y, t, 0) in 2-D: a lane path adds a pair to a sum with one 32-byte vector addition
-//! (the same additions, component by component).
+//! (the same additions, component by component); (f, t, 0, 0) in 3-D, two such additions.
 
 use super::block::{self, Ctx, Pending};
 use crate::contact::{ContactLaw, Kinematics};
@@ -59,7 +59,9 @@ pub(crate) fn reach2(ri: Real, rj: Real) -> Real {
 }
 
 /// One particle's sums of pair forces and torques, in one record: in 2-D (f_x, f_y, t, 0),
-/// one 32-byte vector, so the lane kernel adds a pair to a sum with one vector addition.
+/// one 32-byte vector, so the lane kernel adds a pair to a sum with one vector addition; in 3-D
+/// (f_x, f_y, f_z, t_x | t_y, t_z, 0, 0), two, on one 64-byte cache line (its alignment), so
+/// that a second particle's record is one line to fetch.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(not(dim3), repr(C, align(32)))]
 #[cfg_attr(dim3, repr(C, align(64)))]
@@ -442,14 +444,17 @@ pub(crate) fn for_this_cpu(rolling: bool) -> PairKernel {
 }
 
 /// A kernel by name: "off" (one lane, the scalar path), "avx2" (four lanes), "avx512" (eight
-/// lanes), or anything else for the best this CPU has (AVX2, else one lane), with rolling
-/// resistance or without. A name the CPU cannot run falls back to the next narrower path it
-/// can. The eight lanes are not the default: on the Zen 5 CPU measured they ran the pair loop
-/// 15-20 % slower than four (`siloflow bench kernels`, docs/performance.md), the loads and the
-/// sums, not the arithmetic, bounding it.
+/// lanes), or anything else for the best this CPU has, with rolling resistance or without: in
+/// 3-D eight AVX-512 lanes, else four AVX2 lanes, else one; in 2-D four lanes, else one. A name
+/// the CPU cannot run falls back to the next narrower path it can. On the Zen 5 CPU measured
+/// (`siloflow bench kernels`, docs/performance.md) eight lanes ran the 3-D pair loop about a
+/// quarter faster than four and the 2-D one about 15 % slower: a 2-D pair has less arithmetic
+/// to share out over its loads and sums.
 pub(crate) fn named(name: &str, rolling: bool) -> PairKernel {
     #[cfg(target_arch = "x86_64")]
-    if name == "avx512" && crate::math::avx512::available() {
+    if (name == "avx512" || (cfg!(dim3) && !matches!(name, "off" | "avx2")))
+        && crate::math::avx512::available()
+    {
         // SAFETY (when called): the CPU has AVX-512F and AVX-512DQ.
         return if rolling { avx512_rolling } else { avx512 };
     }
@@ -629,6 +634,10 @@ pub(crate) mod tests {
 
     #[test]
     fn lanes_agree_with_the_scalar_kernel() {
+        #[cfg(target_arch = "x86_64")]
+        if !crate::math::avx512::available() {
+            eprintln!("no AVX-512 on this CPU: its eight lanes are not checked here");
+        }
         let (p, built) = pile();
         // The list as built (a block's first particles mostly within eight slots: the lane
         // kernel's window loads) and the same pairs in reverse order (first particles falling:
@@ -749,6 +758,7 @@ pub(crate) mod tests {
             // Where the far pairs begin is a hint for the lane kernel: every pair collected
             // (0), a third, none (the whole list, or more).
             let fars: [fn(usize) -> usize; 4] = [|_| 0, |len| len / 3, |len| len, |_| usize::MAX];
+            // (Without AVX-512 "avx512" runs the four lanes again: said once below.)
             for name in ["avx2", "avx512", "best"] {
                 for (f, far) in fars.iter().enumerate() {
                     assert!(

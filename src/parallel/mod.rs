@@ -373,14 +373,10 @@ impl<T> SharedMut<T> {
         std::slice::from_raw_parts(self.ptr, self.len)
     }
 
-    /// The address of element `k`, or null past the end: for a prefetch, which reads nothing.
+    /// The address of element `k`, for a prefetch (which reads nothing and cannot fault).
     #[inline(always)]
     pub fn addr(&self, k: usize) -> *const T {
-        if k < self.len {
-            self.ptr.wrapping_add(k)
-        } else {
-            std::ptr::null()
-        }
+        self.ptr.wrapping_add(k)
     }
 
     /// Its length.

@@ -111,7 +111,7 @@ impl WallView {
         );
         let lanes = LawLanes::new(&self.law, self.dt);
         for (c, &i) in cand.iter().enumerate() {
-            // The candidates are a few scattered slots: each reads and writes a line of eight
+            // The candidates are a few scattered slots: each reads and writes a line of nine
             // particle arrays, fetched a few candidates ahead so that their misses overlap.
             if let Some(&a) = cand.get(c + PREFETCH_AHEAD) {
                 let a = a as usize;
@@ -129,6 +129,9 @@ impl WallView {
                 }
                 prefetch(self.wall_f.addr(a));
                 prefetch(self.wall_t.addr(a));
+                if ROLL {
+                    prefetch(self.wr.addr(a));
+                }
             }
             let i = i as usize;
             if mask[i] == 0 {
